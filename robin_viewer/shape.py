@@ -1,0 +1,256 @@
+"""Algorithms 2 and 3: the shape coordinates x, y, z, r3, r5, alpha and their inverse."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Literal
+
+import numpy as np
+import pinocchio as pin
+from numpy.typing import ArrayLike
+
+from robin_viewer.geometry import FloatArray, wrap_angle
+from robin_viewer.model import Unreachable, joint_vector
+
+if TYPE_CHECKING:
+    from robin_viewer.model import Robin
+
+SHAPE_NAMES = ("x", "y", "z", "r3", "r5", "alpha")
+_FREE = [0, 2, 3, 4, 5]  # Q_13456: the joints Newton-Raphson moves (eq. 21)
+_NEWTON_ROWS = [0, 1, 2, 4, 5]  # X_12356: x, y, z, r5, alpha
+MAX_STEP = 2.0  # rad: a longer Newton step is scaled down (far from the solution it is not to be trusted)
+DAMPING = 1e-3  # damped least squares where the Jacobian is (near) singular
+
+
+@dataclass(frozen=True)
+class ShapeSolution:
+    """Result of Algorithm 3. `residual` is the max-abs error over x, y, z, r3, r5, alpha."""
+
+    q: FloatArray
+    iterations: int
+    residual: float
+    converged: bool
+    message: str = ""
+
+
+def _alpha(o7: ArrayLike, z7: ArrayLike) -> float:
+    """eq. (17)-(19): angle of z7 in the tangent plane at O7, from x_t towards the pipe axis."""
+    phi = math.atan2(o7[1], o7[0])
+    u = -math.sin(phi) * z7[0] + math.cos(phi) * z7[1]  # z7 . x_t
+    return math.atan2(z7[2], u)  # eq. (19): z7 . y_t = z7[3], ERRATA 3
+
+
+def shape_coordinates(robin: Robin, q: ArrayLike) -> FloatArray:
+    """Algorithm 2: x, y, z (eq. 14), r3 (eq. 15), r5 (eq. 16), alpha (eq. 17-19); q7 plays no part."""
+    t = robin.frames(joint_vector(q))
+    o3, o5, o7, z7 = t[3, :3, 3], t[5, :3, 3], t[7, :3, 3], t[7, :3, 2]
+    return np.array([o7[0], o7[1], o7[2], math.hypot(o3[0], o3[1]), math.hypot(o5[0], o5[1]), _alpha(o7, z7)])
+
+
+class _NewtonModel:
+    """F(Q_13456) of eq. (21) and its Jacobian G (eq. 22), from pinocchio's joint Jacobians.
+
+    Scalars stay Python floats: on 5 numbers, numpy's per-call overhead would dominate.
+    """
+
+    def __init__(self, robin: Robin) -> None:
+        rb = robin.rigid_body
+        self.model, self.data = rb.model, rb.data
+        self.l4 = robin.lengths[3]
+
+    def _wrist(self) -> tuple[list[float], list[float]]:
+        # joint 7's frame is T_6^0 Rz(q7): origin O6 = O5 (d6 = 0), z axis z6 = z7 (alpha7 = 0)
+        m = self.data.oMi[7]
+        return m.translation.tolist(), m.rotation[:, 2].tolist()
+
+    def values(self, q: FloatArray) -> list[float]:
+        """x, y, z, r5, alpha at q."""
+        pin.forwardKinematics(self.model, self.data, q)
+        o5, z7 = self._wrist()
+        o7 = [o5[0] + self.l4 * z7[0], o5[1] + self.l4 * z7[1], o5[2] + self.l4 * z7[2]]
+        return [o7[0], o7[1], o7[2], math.hypot(o5[0], o5[1]), _alpha(o7, z7)]
+
+    def jacobian(self, q: FloatArray) -> FloatArray:
+        """G = dF/dQ_13456 (5 x 5) at q, as M @ J with J pinocchio's 6 x 5 joint Jacobian at O5."""
+        pin.computeJointJacobians(self.model, self.data, q)
+        j = pin.getJointJacobian(self.model, self.data, 7, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
+        (p0, p1, _), (a, b, c) = self._wrist()
+        l4 = self.l4
+        x, y = p0 + l4 * a, p1 + l4 * b
+        rho2 = x * x + y * y
+        rho = math.sqrt(rho2)
+        cphi, sphi = x / rho, y / rho
+        u, v = -sphi * a + cphi * b, c  # alpha = atan2(v, u), eq. (19)
+        w_t = cphi * a + sphi * b
+        n2 = u * u + v * v
+        r5 = math.hypot(p0, p1)
+        # d alpha = a_o . d O7 + a_z . d z7 ; d O7 = d O5 + L4 d z7 ; d z7 = w x z7 = S w
+        k = v * w_t / (rho2 * n2)
+        ao0, ao1 = -k * y, k * x
+        e0, e1, e2 = l4 * ao0 + v * sphi / n2, l4 * ao1 - v * cphi / n2, u / n2
+        m = np.array(
+            [
+                [1.0, 0.0, 0.0, 0.0, l4 * c, -l4 * b],
+                [0.0, 1.0, 0.0, -l4 * c, 0.0, l4 * a],
+                [0.0, 0.0, 1.0, l4 * b, -l4 * a, 0.0],
+                [p0 / r5, p1 / r5, 0.0, 0.0, 0.0, 0.0],
+                [ao0, ao1, 0.0, -e1 * c + e2 * b, e0 * c - e2 * a, -e0 * b + e1 * a],
+            ]
+        )
+        return m @ j[:, _FREE]
+
+
+def _finite_difference_jacobian(newton: _NewtonModel, q: FloatArray, f0: list[float], step: float) -> FloatArray:
+    """The report's one-step estimate of G (note under Algorithm 3)."""
+    g = np.empty((5, 5))
+    for col, joint in enumerate(_FREE):
+        qh = q.copy()
+        qh[joint] += step
+        df = [fh - f for fh, f in zip(newton.values(qh), f0)]
+        df[4] = _wrap(df[4])
+        g[:, col] = df
+    return g / step
+
+
+def _wrap(angle: float) -> float:
+    return math.pi - (math.pi - angle) % (2.0 * math.pi)
+
+
+def q2_from_r3(robin: Robin, r3: float, q2_init: float) -> float:
+    """eq. (20), corrected (ERRATA 2): C2 = +-sqrt(L1^2 + L2^2 - r3^2) / L2, signs from q2_init."""
+    l1, l2 = robin.lengths[0], robin.lengths[1]
+    c2 = min(1.0, math.sqrt(max(0.0, l1 * l1 + l2 * l2 - r3 * r3)) / l2)
+    c2 = c2 if math.cos(q2_init) >= 0 else -c2
+    s2 = math.sqrt(max(0.0, 1.0 - c2 * c2))
+    s2 = s2 if math.sin(q2_init) >= 0 else -s2
+    return math.atan2(s2, c2)
+
+
+def check_shape_target(robin: Robin, target: ArrayLike) -> list[float]:
+    """The target as 6 floats; Unreachable for what no joint vector can reach."""
+    arr = np.asarray(target, dtype=float)
+    if arr.shape != (6,):
+        raise ValueError(f"a shape target is x, y, z, r3, r5, alpha: 6 numbers, got shape {arr.shape}")
+    x = arr.tolist()
+    if not all(map(math.isfinite, x)):
+        bad = [n for n, v in zip(SHAPE_NAMES, x) if not math.isfinite(v)]
+        raise ValueError(f"shape target has non-finite {', '.join(bad)}")
+    l1, l2, l3, l4 = robin.lengths
+    r3, r5 = x[3], x[4]
+    lo, hi = robin.r3_range
+    if not lo - 1e-12 <= r3 <= hi + 1e-12:
+        raise Unreachable("r3", f"r3 = {r3:.4f} m is outside the reachable range [{lo:.4f}, {hi:.4f}] m (eq. 15)")
+    if not max(0.0, r3 - l3) <= r5 <= r3 + l3:
+        raise Unreachable(
+            "r5",
+            f"r5 = {r5:.4f} m: O5 is L3 = {l3} m from O3, so with r3 = {r3:.4f} m it must lie in "
+            f"[{max(0.0, r3 - l3):.4f}, {r3 + l3:.4f}] m",
+        )
+    r7 = math.hypot(x[0], x[1])
+    if r7 < 1e-9:
+        raise Unreachable("x", "the probe on the pipe axis (x = y = 0) leaves alpha undefined (eq. 17)")
+    if abs(r7 - r5) > l4:
+        raise Unreachable(
+            "r5",
+            f"r5 = {r5:.4f} m: the probe is {r7:.4f} m from the axis and L4 = {l4} m from O5, "
+            f"so r5 must lie in [{max(0.0, r7 - l4):.4f}, {r7 + l4:.4f}] m",
+        )
+    # O3 lies on the circle of radius r3 at height L2 C2 (either sign of C2)
+    z3 = l2 * math.sqrt(max(0.0, l1 * l1 + l2 * l2 - r3 * r3)) / l2
+    gap = min(math.hypot(r7 - r3, x[2] - z3), math.hypot(r7 - r3, x[2] + z3))
+    if gap > l3 + l4:
+        raise Unreachable(
+            "z",
+            f"the probe is {gap:.4f} m from the elbow O3, beyond L3 + L4 = {l3 + l4:.4f} m",
+        )
+    return x
+
+
+def solve_shape(
+    robin: Robin,
+    target: ArrayLike,
+    q_init: ArrayLike,
+    *,
+    gain: float = 1.0,
+    tolerance: float = 1e-10,
+    max_iterations: int = 30,
+    jacobian: Literal["analytic", "finite_difference"] = "analytic",
+    fd_step: float = 1e-6,
+    stop: Literal["max_abs", "squared"] = "max_abs",
+) -> ShapeSolution:
+    """Algorithm 3: q for x, y, z, r3, r5, alpha, from q_init (6 or 7 entries; q7 is set to 0).
+
+    q2 is analytic from r3 (eq. 20, corrected); Newton-Raphson (eq. 23, with `gain`) moves
+    q1, q3..q6 until the max-abs residual is <= `tolerance` (`stop="squared"`: the report's
+    e = r^T r < tolerance). Raises Unreachable for targets outside the workspace.
+    """
+    x = check_shape_target(robin, target)
+    q0 = np.asarray(q_init, dtype=float)
+    q = joint_vector(q0[:6] if q0.shape == (7,) else q0)
+    q[6] = 0.0
+    q[1] = q2_from_r3(robin, x[3], q[1])
+    newton = _NewtonModel(robin)
+    goal = [x[i] for i in _NEWTON_ROWS]
+
+    def residual_of(values: list[float]) -> list[float]:
+        r = [g - v for g, v in zip(goal, values)]
+        r[4] = _wrap(r[4])  # ERRATA 8
+        return r
+
+    def done(r: list[float]) -> bool:
+        if stop == "squared":
+            return sum(v * v for v in r) < tolerance
+        return max(abs(v) for v in r) <= tolerance
+
+    f = newton.values(q)
+    r = residual_of(f)
+    err = sum(v * v for v in r)
+    iterations = 0
+    while not done(r) and iterations < max_iterations:
+        iterations += 1
+        g = newton.jacobian(q) if jacobian == "analytic" else _finite_difference_jacobian(newton, q, f, fd_step)
+        step = _newton_step(g, r) * gain
+        # backtrack until the squared residual drops; a step that cannot is the end
+        for _ in range(10):
+            q_new = q.copy()
+            q_new[_FREE] += step
+            f_new = newton.values(q_new)
+            r_new = residual_of(f_new)
+            err_new = sum(v * v for v in r_new)
+            if err_new < err:
+                break
+            step = 0.5 * step
+        else:
+            break
+        q, f, r, err = q_new, f_new, r_new, err_new
+    # r3 is exact by construction (eq. 20); the others come from the iterations
+    # q is the iterate with the lowest residual: it only ever decreases
+    converged = done(r)
+    abs_r = [abs(v) for v in r]
+    residual = max(abs_r)
+    message = ""
+    if not converged:
+        worst = SHAPE_NAMES[_NEWTON_ROWS[abs_r.index(residual)]]
+        message = (
+            f"no convergence in {iterations} iterations: residual {residual:.2e} in {worst} "
+            "(the target may be out of reach from this start)"
+        )
+    elif robin.limits is not None and (violation := robin.limit_violation(q)) is not None:
+        converged, message = False, violation
+    return ShapeSolution(np.array([_wrap(v) for v in q.tolist()]), iterations, residual, converged, message)
+
+
+def _newton_step(g: FloatArray, r: list[float]) -> FloatArray:
+    """G^-1 r (eq. 23), or a damped least-squares step where G is near singular; length <= MAX_STEP."""
+    try:
+        step = np.linalg.solve(g, r)
+        norm = math.sqrt(sum(v * v for v in step.tolist()))
+    except np.linalg.LinAlgError:
+        norm = math.inf
+    if not norm <= MAX_STEP:  # also catches NaN
+        step = g.T @ np.linalg.solve(g @ g.T + DAMPING**2 * np.eye(5), r)
+        norm = np.linalg.norm(step)
+        if norm > MAX_STEP:
+            step *= MAX_STEP / norm
+    return step
