@@ -136,7 +136,7 @@ def solve_pose(
         a = x4[0] * x7[0] + x4[1] * x7[1] + x4[2] * x7[2]
         b = y4[0] * x7[0] + y4[1] * x7[1] + y4[2] * x7[2]
         c = z4[0] * x7[0] + z4[1] * x7[1] + z4[2] * x7[2]
-        s6_abs = math.sqrt(1.0 - c6 * c6)
+        s6_abs = math.hypot(r47_02, r47_12)  # |S6| from column 3 of eq. (9): no cancellation near C6 = +-1
         q3, q4 = math.atan2(s3, c3), math.atan2(s4, c4)
         for k in (1, 2):
             sk = _SIGN[k]
@@ -221,11 +221,10 @@ def solve_pose_batch(
     z4 = s4[..., None] * x3 - c4[..., None] * y3
 
     c6 = np.clip(np.sum(z4 * z7, axis=2), -1.0, 1.0)  # eq. (9)
-    s6_abs = np.sqrt(1.0 - c6**2)
+    r47_02, r47_12 = np.sum(x4 * z7, axis=2), np.sum(y4 * z7, axis=2)
+    s6_abs = np.hypot(r47_02, r47_12)
     s6 = sign_k * s6_abs
-    q5 = np.where(
-        s6_abs < SINGULAR, 0.0, np.arctan2(sign_k * np.sum(y4 * z7, axis=2), sign_k * np.sum(x4 * z7, axis=2))
-    )  # eq. (10)
+    q5 = np.where(s6_abs < SINGULAR, 0.0, np.arctan2(sign_k * r47_12, sign_k * r47_02))  # eq. (10)
     c5, s5 = np.cos(q5), np.sin(q5)
     a, b, c = np.sum(x4 * x7, axis=2), np.sum(y4 * x7, axis=2), np.sum(z4 * x7, axis=2)
     q7 = np.arctan2(-s5 * a + c5 * b, c6 * (c5 * a + s5 * b) - s6 * c)

@@ -149,7 +149,7 @@ def check_shape_target(robin: Robin, target: ArrayLike) -> list[float]:
         )
     r7 = math.hypot(x[0], x[1])
     if r7 < 1e-9:
-        raise Unreachable("x", "the probe on the pipe axis (x = y = 0) leaves alpha undefined (eq. 17)")
+        raise Unreachable("position", "position on the pipe axis (x = y = 0): alpha is undefined there (eq. 17)")
     if abs(r7 - r5) > l4:
         raise Unreachable(
             "r5",
@@ -161,8 +161,9 @@ def check_shape_target(robin: Robin, target: ArrayLike) -> list[float]:
     gap = min(math.hypot(r7 - r3, x[2] - z3), math.hypot(r7 - r3, x[2] + z3))
     if gap > l3 + l4:
         raise Unreachable(
-            "z",
-            f"the probe is {gap:.4f} m from the elbow O3, beyond L3 + L4 = {l3 + l4:.4f} m",
+            "position",
+            f"position ({x[0]:.4f}, {x[1]:.4f}, {x[2]:.4f}) m is {gap:.4f} m from the elbow O3, "
+            f"beyond L3 + L4 = {l3 + l4:.4f} m",
         )
     return x
 
