@@ -8,6 +8,7 @@ from typing import TYPE_CHECKING, Literal
 
 import numpy as np
 import pinocchio as pin
+from eigenpy import PartialPivLU
 from numpy.typing import ArrayLike
 
 from robin_viewer.geometry import FloatArray, wrap_angle
@@ -17,7 +18,8 @@ if TYPE_CHECKING:
     from robin_viewer.model import Robin
 
 SHAPE_NAMES = ("x", "y", "z", "r3", "r5", "alpha")
-_FREE = [0, 2, 3, 4, 5]  # Q_13456: the joints Newton-Raphson moves (eq. 21)
+_FREE = np.array([0, 2, 3, 4, 5])  # Q_13456: the joints Newton-Raphson moves (eq. 21)
+_EMBED = np.eye(7)[:, _FREE]  # Q_13456 step -> 7-joint step
 _NEWTON_ROWS = [0, 1, 2, 4, 5]  # X_12356: x, y, z, r5, alpha
 MAX_STEP = 2.0  # rad: a longer Newton step is scaled down (far from the solution it is not to be trusted)
 DAMPING = 1e-3  # damped least squares where the Jacobian is (near) singular
@@ -48,6 +50,12 @@ def shape_coordinates(robin: Robin, q: ArrayLike) -> FloatArray:
     return np.array([o7[0], o7[1], o7[2], math.hypot(o3[0], o3[1]), math.hypot(o5[0], o5[1]), _alpha(o7, z7)])
 
 
+_M_FIXED = np.hstack([np.eye(5, 3), np.zeros((5, 3))])
+_M_VARIABLE = np.ravel_multi_index(
+    ([0, 0, 1, 1, 2, 2, 3, 3, 4, 4, 4, 4, 4], [4, 5, 3, 5, 3, 4, 0, 1, 0, 1, 3, 4, 5]), (5, 6)
+)
+
+
 class _NewtonModel:
     """F(Q_13456) of eq. (21) and its Jacobian G (eq. 22), from pinocchio's joint Jacobians.
 
@@ -59,23 +67,27 @@ class _NewtonModel:
         self.model, self.data = rb.model, rb.data
         self.l4 = robin.lengths[3]
 
-    def _wrist(self) -> tuple[list[float], list[float]]:
+    def values(self, q: FloatArray, with_jacobian: bool = False) -> list[float]:
+        """x, y, z, r5, alpha at q; with_jacobian also keeps what `jacobian` needs at this q."""
+        if with_jacobian:
+            pin.computeJointJacobians(self.model, self.data, q)  # forward kinematics included
+            self._j = pin.getJointJacobian(self.model, self.data, 7, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
+        else:
+            pin.forwardKinematics(self.model, self.data, q)
         # joint 7's frame is T_6^0 Rz(q7): origin O6 = O5 (d6 = 0), z axis z6 = z7 (alpha7 = 0)
         m = self.data.oMi[7]
-        return m.translation.tolist(), m.rotation[:, 2].tolist()
-
-    def values(self, q: FloatArray) -> list[float]:
-        """x, y, z, r5, alpha at q."""
-        pin.forwardKinematics(self.model, self.data, q)
-        o5, z7 = self._wrist()
+        self._o5, self._z7 = o5, z7 = m.translation.tolist(), m.rotation[:, 2].tolist()
         o7 = [o5[0] + self.l4 * z7[0], o5[1] + self.l4 * z7[1], o5[2] + self.l4 * z7[2]]
         return [o7[0], o7[1], o7[2], math.hypot(o5[0], o5[1]), _alpha(o7, z7)]
 
-    def jacobian(self, q: FloatArray) -> FloatArray:
-        """G = dF/dQ_13456 (5 x 5) at q, as M @ J with J pinocchio's 6 x 5 joint Jacobian at O5."""
-        pin.computeJointJacobians(self.model, self.data, q)
-        j = pin.getJointJacobian(self.model, self.data, 7, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
-        (p0, p1, _), (a, b, c) = self._wrist()
+    def jacobian(self, q: FloatArray | None = None) -> FloatArray:
+        """G = dF/dQ_13456 (5 x 5) as M @ J, J pinocchio's 6 x 5 joint Jacobian at O5.
+
+        Without q: at the point of the last `values(q, with_jacobian=True)`.
+        """
+        if q is not None:
+            self.values(q, with_jacobian=True)
+        (p0, p1, _), (a, b, c) = self._o5, self._z7
         l4 = self.l4
         x, y = p0 + l4 * a, p1 + l4 * b
         rho2 = x * x + y * y
@@ -89,16 +101,14 @@ class _NewtonModel:
         k = v * w_t / (rho2 * n2)
         ao0, ao1 = -k * y, k * x
         e0, e1, e2 = l4 * ao0 + v * sphi / n2, l4 * ao1 - v * cphi / n2, u / n2
-        m = np.array(
-            [
-                [1.0, 0.0, 0.0, 0.0, l4 * c, -l4 * b],
-                [0.0, 1.0, 0.0, -l4 * c, 0.0, l4 * a],
-                [0.0, 0.0, 1.0, l4 * b, -l4 * a, 0.0],
-                [p0 / r5, p1 / r5, 0.0, 0.0, 0.0, 0.0],
-                [ao0, ao1, 0.0, -e1 * c + e2 * b, e0 * c - e2 * a, -e0 * b + e1 * a],
-            ]
-        )
-        return m @ j[:, _FREE]
+        # M = [[I, L4 S], [p_xy / r5, 0], [a_o, (L4 a_o + a_z) S]]; its fixed entries are in _M_FIXED
+        m = _M_FIXED.copy()
+        m.flat[_M_VARIABLE] = [
+            l4 * c, -l4 * b, -l4 * c, l4 * a, l4 * b, -l4 * a,
+            p0 / r5, p1 / r5,
+            ao0, ao1, -e1 * c + e2 * b, e0 * c - e2 * a, -e0 * b + e1 * a,
+        ]  # fmt: skip
+        return m.dot(self._j.take(_FREE, axis=1))
 
 
 def _finite_difference_jacobian(newton: _NewtonModel, q: FloatArray, f0: list[float], step: float) -> FloatArray:
@@ -188,8 +198,10 @@ def solve_shape(
     """
     x = check_shape_target(robin, target)
     q0 = np.asarray(q_init, dtype=float)
-    q = joint_vector(q0[:6] if q0.shape == (7,) else q0)
-    q[6] = 0.0
+    if q0.shape not in ((6,), (7,)) or not math.isfinite(q0.sum()):
+        raise ValueError(f"q_init must be 6 or 7 finite joint angles, got {q0.tolist()}")
+    q = np.zeros(7)  # q7 = 0 (Algorithm 3)
+    q[:6] = q0[:6]
     q[1] = q2_from_r3(robin, x[3], q[1])
     newton = _NewtonModel(robin)
     goal = [x[i] for i in _NEWTON_ROWS]
@@ -204,19 +216,22 @@ def solve_shape(
             return sum(v * v for v in r) < tolerance
         return max(abs(v) for v in r) <= tolerance
 
-    f = newton.values(q)
+    analytic = jacobian == "analytic"
+    f = newton.values(q, with_jacobian=analytic)
     r = residual_of(f)
     err = sum(v * v for v in r)
     iterations = 0
     while not done(r) and iterations < max_iterations:
         iterations += 1
-        g = newton.jacobian(q) if jacobian == "analytic" else _finite_difference_jacobian(newton, q, f, fd_step)
-        step = _newton_step(g, r) * gain
+        g = newton.jacobian() if analytic else _finite_difference_jacobian(newton, q, f, fd_step)
+        step = _newton_step(g, r)
+        if gain != 1.0:
+            step = gain * step
         # backtrack until the squared residual drops; a step that cannot is the end
         for _ in range(10):
-            q_new = q.copy()
-            q_new[_FREE] += step
-            f_new = newton.values(q_new)
+            q_new = q + _EMBED.dot(step)
+            # the Jacobian is taken at each trial point: the accepted one needs it next
+            f_new = newton.values(q_new, with_jacobian=analytic)
             r_new = residual_of(f_new)
             err_new = sum(v * v for v in r_new)
             if err_new < err:
@@ -239,17 +254,15 @@ def solve_shape(
         )
     elif robin.limits is not None and (violation := robin.limit_violation(q)) is not None:
         converged, message = False, violation
-    return ShapeSolution(np.array([_wrap(v) for v in q.tolist()]), iterations, residual, converged, message)
+    return ShapeSolution(np.pi - np.mod(np.pi - q, 2.0 * np.pi), iterations, residual, converged, message)
 
 
 def _newton_step(g: FloatArray, r: list[float]) -> FloatArray:
     """G^-1 r (eq. 23), or a damped least-squares step where G is near singular; length <= MAX_STEP."""
-    try:
-        step = np.linalg.solve(g, r)
-        norm = math.sqrt(sum(v * v for v in step.tolist()))
-    except np.linalg.LinAlgError:
-        norm = math.inf
-    if not norm <= MAX_STEP:  # also catches NaN
+    # Eigen's LU (eigenpy ships with pinocchio): a third of np.linalg.solve's call overhead
+    step = PartialPivLU(g).solve(np.asarray(r))
+    norm = math.sqrt(step.dot(step))
+    if not norm <= MAX_STEP:  # a singular G gives inf or NaN, which this catches too
         step = g.T @ np.linalg.solve(g @ g.T + DAMPING**2 * np.eye(5), r)
         norm = np.linalg.norm(step)
         if norm > MAX_STEP:

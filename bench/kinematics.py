@@ -1,0 +1,128 @@
+"""Per-call cost of the kinematics, beside the report's own method run in the same process.
+
+    python bench/kinematics.py [--repeat 5]
+
+Warm: a teleoperation session of slider steps (1 mm of x, y, z, r3, r5 or 0.1 deg of alpha),
+each solved from the previous solution. Cold: the nine section-4 targets from Q_init.
+The report's method is Algorithm 3 as printed: a finite-difference Jacobian ("one-step
+estimation") and the stop e = r^T r < 1e-4; it is also run at the project's tolerance.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import statistics
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from robin_viewer import Robin
+from robin_viewer.geometry import matrix_to_euler_xyz
+from robin_viewer.section4 import CASES, q_init
+
+REPORT = {"jacobian": "finite_difference", "stop": "squared", "tolerance": 1e-4}
+REPORT_TIGHT = {"jacobian": "finite_difference"}
+PROJECT: dict[str, object] = {}
+
+
+@dataclass(frozen=True)
+class Row:
+    name: str
+    median_us: float
+    p95_us: float
+    iterations: str = ""
+    residual: str = ""
+
+
+def time_calls(calls: list[Callable[[], object]], repeat: int) -> list[float]:
+    """Wall time of each call in µs; each call run `repeat` times, the fastest kept (least noise)."""
+    out = []
+    for call in calls:
+        best = math.inf
+        for _ in range(repeat):
+            t0 = time.perf_counter_ns()
+            call()
+            best = min(best, time.perf_counter_ns() - t0)
+        out.append(best / 1e3)
+    return out
+
+
+def row(name: str, times: list[float], iterations: list[int] | None = None, residuals: list[float] | None = None) -> Row:
+    times = sorted(times)
+    p95 = times[min(len(times) - 1, int(0.95 * len(times)))]
+    its = f"{statistics.mean(iterations):.2f} (max {max(iterations)})" if iterations else ""
+    res = f"{max(residuals):.1e}" if residuals else ""
+    return Row(name, statistics.median(times), p95, its, res)
+
+
+def warm_session(robin: Robin, steps: int, seed: int = 1) -> list[tuple[np.ndarray, np.ndarray]]:
+    """(target, q_previous) pairs of a random walk of slider steps from section 4's start."""
+    rng = np.random.default_rng(seed)
+    deltas = np.diag([0.001] * 5 + [math.radians(0.1)])
+    q = robin.solve_shape(CASES[0].target, q_init()).q
+    target = np.array(CASES[0].target)
+    session = []
+    while len(session) < steps:
+        step = deltas[rng.integers(6)] * rng.choice([-1.0, 1.0])
+        candidate = target + step
+        try:
+            solution = robin.solve_shape(candidate, q)
+        except ValueError:
+            continue
+        if not solution.converged:
+            continue
+        session.append((candidate, q))
+        target, q = candidate, solution.q
+    return session
+
+
+def shape_rows(robin: Robin, label: str, problems: list[tuple[np.ndarray, np.ndarray]], repeat: int) -> list[Row]:
+    rows = []
+    for method, options in (("project", PROJECT), ("report, e < 1e-4", REPORT), ("report, max|r| <= 1e-10", REPORT_TIGHT)):
+        results = [robin.solve_shape(t, q, **options) for t, q in problems]
+        assert all(r.converged for r in results), f"{method} failed on a {label} target"
+        times = time_calls([lambda t=t, q=q: robin.solve_shape(t, q, **options) for t, q in problems], repeat)
+        rows.append(
+            row(f"solve_shape {label}: {method}", times, [r.iterations for r in results], [r.residual for r in results])
+        )
+    return rows
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--repeat", type=int, default=5, help="runs of each call; the fastest is kept")
+    parser.add_argument("--warm-steps", type=int, default=300)
+    parser.add_argument("--poses", type=int, default=300)
+    args = parser.parse_args()
+    robin = Robin()
+    rng = np.random.default_rng(0)
+
+    qs = rng.uniform(-math.pi, math.pi, (args.poses, 7))
+    poses = [(t[:3, 3], matrix_to_euler_xyz(t[:3, :3]), q[0]) for q, t in zip(qs, robin.forward_batch(qs))]
+    rows = [
+        row("forward (eq. 3)", time_calls([lambda q=q: robin.forward(q) for q in qs], args.repeat)),
+        row("solve_pose, all 8 branches", time_calls([lambda p=p: robin.solve_pose(*p) for p in poses], args.repeat)),
+    ]
+    warm = warm_session(robin, args.warm_steps)
+    cold = [(np.array(c.target), q_init()) for c in CASES]
+    rows += shape_rows(robin, "warm", warm, args.repeat)
+    rows += shape_rows(robin, "cold", cold, args.repeat)
+
+    print("| call | median µs | p95 µs | iterations | max residual |")
+    print("|---|---:|---:|---|---|")
+    for r in rows:
+        print(f"| {r.name} | {r.median_us:.1f} | {r.p95_us:.1f} | {r.iterations} | {r.residual} |")
+    by_name = {r.name: r for r in rows}
+    print("\nRatios (report's method time / project time, medians, same process):")
+    for label in ("warm", "cold"):
+        ours = by_name[f"solve_shape {label}: project"].median_us
+        for method in ("report, e < 1e-4", "report, max|r| <= 1e-10"):
+            theirs = by_name[f"solve_shape {label}: {method}"].median_us
+            print(f"- {label}, {method}: {theirs / ours:.2f}x")
+
+
+if __name__ == "__main__":
+    main()
