@@ -15,6 +15,7 @@ Joints are `revolute` (not `continuous`) so that pinocchio's q is the 7 angles.
 from __future__ import annotations
 
 import atexit
+import html
 import math
 import shutil
 import tempfile
@@ -42,6 +43,7 @@ def _vec(values: tuple[float, ...]) -> str:
 def urdf_text(robin: Robin, mesh_dir: str = "../meshes") -> str:
     """The URDF of `robin`; mesh file names are `<mesh_dir>/<part>.stl` (relative to the URDF)."""
     limits = robin.limits or ((-math.pi, math.pi),) * N_JOINTS
+    mesh_dir = html.escape(mesh_dir, quote=True)
     lines = [
         '<?xml version="1.0"?>',
         f"<!-- ROBIN from its D-H table (Table 1), lengths L1..L4 = {_vec(robin.lengths)} m.",
