@@ -20,12 +20,49 @@ from dataclasses import dataclass
 import numpy as np
 
 from robin_viewer import Robin
-from robin_viewer.geometry import matrix_to_euler_xyz
+from robin_viewer.geometry import matrix_to_euler_xyz, wrap_angle
 from robin_viewer.section4 import CASES, q_init
+from robin_viewer.shape import q2_from_r3
 
 REPORT = {"jacobian": "finite_difference", "stop": "squared", "tolerance": 1e-4}
 REPORT_TIGHT = {"jacobian": "finite_difference"}
 PROJECT: dict[str, object] = {}
+
+
+@dataclass(frozen=True)
+class AsPrinted:
+    q: np.ndarray
+    iterations: int
+    residual: float
+    converged: bool
+
+
+def algorithm3_as_printed(
+    robin: Robin, target: np.ndarray, q_init: np.ndarray, e_max: float = 1e-4, h: float = 1e-6, max_iterations: int = 50
+) -> AsPrinted:
+    """Algorithm 3 as the report runs it: F from the D-H product (Algorithm 2), G by one-step
+    finite differences, gain 1, stop e = r^T r < e_max. The baseline the project is measured against."""
+    free, rows = [0, 2, 3, 4, 5], [0, 1, 2, 4, 5]
+    q = np.append(np.asarray(q_init, dtype=float)[:6], 0.0)
+    q[1] = q2_from_r3(robin, target[3], q[1])  # eq. (20), corrected
+
+    def residual(q: np.ndarray) -> np.ndarray:
+        r = (target - robin.shape_coordinates(q))[rows]
+        r[4] = wrap_angle(r[4])
+        return r
+
+    r = residual(q)
+    k = 0
+    while r @ r >= e_max and k < max_iterations:
+        g = np.empty((5, 5))
+        for col, joint in enumerate(free):
+            qh = q.copy()
+            qh[joint] += h
+            g[:, col] = (r - residual(qh)) / h
+        q[free] += np.linalg.solve(g, r)  # eq. (23), k = 1
+        r = residual(q)
+        k += 1
+    return AsPrinted(q, k, float(np.max(np.abs(r))), bool(r @ r < e_max))
 
 
 @dataclass(frozen=True)
@@ -79,12 +116,21 @@ def warm_session(robin: Robin, steps: int, seed: int = 1) -> list[tuple[np.ndarr
     return session
 
 
+METHODS: dict[str, Callable[[Robin, np.ndarray, np.ndarray], object]] = {
+    "project": lambda robin, t, q: robin.solve_shape(t, q),
+    "report as printed, e < 1e-4": lambda robin, t, q: algorithm3_as_printed(robin, t, q),
+    "report as printed, e < 1e-20": lambda robin, t, q: algorithm3_as_printed(robin, t, q, e_max=1e-20),
+    "project, FD Jacobian, e < 1e-4": lambda robin, t, q: robin.solve_shape(t, q, **REPORT),
+    "project, FD Jacobian, max|r| <= 1e-10": lambda robin, t, q: robin.solve_shape(t, q, **REPORT_TIGHT),
+}
+
+
 def shape_rows(robin: Robin, label: str, problems: list[tuple[np.ndarray, np.ndarray]], repeat: int) -> list[Row]:
     rows = []
-    for method, options in (("project", PROJECT), ("report, e < 1e-4", REPORT), ("report, max|r| <= 1e-10", REPORT_TIGHT)):
-        results = [robin.solve_shape(t, q, **options) for t, q in problems]
+    for method, solve in METHODS.items():
+        results = [solve(robin, t, q) for t, q in problems]
         assert all(r.converged for r in results), f"{method} failed on a {label} target"
-        times = time_calls([lambda t=t, q=q: robin.solve_shape(t, q, **options) for t, q in problems], repeat)
+        times = time_calls([lambda t=t, q=q: solve(robin, t, q) for t, q in problems], repeat)
         rows.append(
             row(f"solve_shape {label}: {method}", times, [r.iterations for r in results], [r.residual for r in results])
         )
@@ -116,10 +162,10 @@ def main() -> None:
     for r in rows:
         print(f"| {r.name} | {r.median_us:.1f} | {r.p95_us:.1f} | {r.iterations} | {r.residual} |")
     by_name = {r.name: r for r in rows}
-    print("\nRatios (report's method time / project time, medians, same process):")
+    print("\nRatios (method's median time / the project's, same process):")
     for label in ("warm", "cold"):
         ours = by_name[f"solve_shape {label}: project"].median_us
-        for method in ("report, e < 1e-4", "report, max|r| <= 1e-10"):
+        for method in list(METHODS)[1:]:
             theirs = by_name[f"solve_shape {label}: {method}"].median_us
             print(f"- {label}, {method}: {theirs / ours:.2f}x")
 
