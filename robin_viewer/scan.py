@@ -23,6 +23,7 @@ import math
 import sys
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 
@@ -408,16 +409,17 @@ def run_scan_command(args: argparse.Namespace) -> int:
         alpha=alpha if args.alpha is None else math.radians(args.alpha),
         max_joint_step=getattr(args, "max_joint_step", None),
     )
-    waypoint_format(args.out)  # a bad extension fails before the solve
-    if not args.out.parent.is_dir():
-        raise FileNotFoundError(f"output folder {args.out.parent} does not exist")
+    out = Path(args.out)
+    waypoint_format(out)  # a bad extension fails before the solve
+    if not out.parent.is_dir():
+        raise FileNotFoundError(f"output folder {out.parent} does not exist")
     result = solve_scan(robin, spec)
     print(summary(result))
     waypoints = result.waypoints(robin)
     if waypoints:
-        save_waypoints(args.out, waypoints, robin=robin, pipe_radius=spec.pipe_radius, weld_z=spec.weld_z)
+        save_waypoints(out, waypoints, robin=robin, pipe_radius=spec.pipe_radius, weld_z=spec.weld_z)
     if result.all_ok:
-        print(f"wrote {len(waypoints)} points to {args.out}")
+        print(f"wrote {len(waypoints)} points to {out}")
         return 0
     for problem in result.problems:
         print(f"robin-viewer scan: {problem}", file=sys.stderr)
@@ -425,9 +427,9 @@ def run_scan_command(args: argparse.Namespace) -> int:
         gaps = "; the missing points leave gaps" if len(waypoints) < len(result.path) else ""
         print(
             f"robin-viewer scan: the path has {len(result.problems)} problem(s); wrote the {len(waypoints)} "
-            f"solved of {len(result.path)} points to {args.out}{gaps}: do not play it as one path",
+            f"solved of {len(result.path)} points to {out}{gaps}: do not play it as one path",
             file=sys.stderr,
         )
     else:
-        print(f"robin-viewer scan: no point could be solved; nothing written to {args.out}", file=sys.stderr)
+        print(f"robin-viewer scan: no point could be solved; nothing written to {out}", file=sys.stderr)
     return 1

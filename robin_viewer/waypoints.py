@@ -36,7 +36,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from robin_viewer.geometry import FloatArray, euler_xyz_to_matrix, matrix_to_euler_xyz
-from robin_viewer.model import Robin, joint_batch
+from robin_viewer.model import Robin, joint_batch, joint_vector
 
 Format = Literal["csv", "json"]
 Branch = tuple[int, int, int]
@@ -105,8 +105,8 @@ class Waypoint:
 
     @classmethod
     def from_q(cls, name: str, q: ArrayLike, robin: Robin, mode: str = "shape") -> Waypoint:
-        """The waypoint at q, its targets computed from q (Algorithm 2 and eq. 3)."""
-        return waypoints_from_q([name], np.asarray(q, dtype=float)[None, :], robin, mode)[0]
+        """The waypoint at q (7 entries, or 6 with q7 = 0), its targets computed from q (Algorithm 2, eq. 3)."""
+        return waypoints_from_q([name], joint_vector(q)[None, :], robin, mode)[0]
 
     @property
     def q_array(self) -> FloatArray:

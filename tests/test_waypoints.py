@@ -9,6 +9,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from robin_viewer import Robin
 from robin_viewer import waypoints as wp
@@ -95,6 +97,26 @@ def test_json_round_trip_is_lossless_and_carries_metadata(tmp_path):
     meta = json.loads(path.read_text())
     assert meta["version"] == wp.FORMAT_VERSION and meta["units"] == {"length": "m", "angle": "rad"}
     assert [row["mode"] for row in meta["waypoints"]] == [w.mode for w in original]
+
+
+NAMES = st.text(st.characters(blacklist_categories=("Cc", "Cs")), min_size=1, max_size=30).filter(str.strip)
+ANGLES = st.floats(-math.pi, math.pi, allow_nan=False)
+
+
+@settings(max_examples=40, deadline=None)
+@given(names=st.lists(NAMES, min_size=1, max_size=4), data=st.data())
+def test_round_trip_property(tmp_path_factory, names, data):
+    """Any printable names (commas, quotes, unicode) and any angles come back bit for bit."""
+    q = np.array([data.draw(st.lists(ANGLES, min_size=7, max_size=7)) for _ in names])
+    original = waypoints_from_q(names, q, ROBIN, mode=data.draw(st.sampled_from(wp.MODES)))
+    folder = tmp_path_factory.mktemp("rt")
+    for name in ("w.csv", "w.json"):
+        save_waypoints(folder / name, original)
+        loaded = load_waypoints(folder / name, strict=True)
+        assert [(w.name, w.q, w.shape_target) for w in loaded.waypoints] == [
+            (w.name, w.q, w.shape_target) for w in original
+        ]
+    assert load_waypoints(folder / "w.json").waypoints == tuple(original)
 
 
 def test_json_without_pipe_metadata_writes_null(tmp_path):
