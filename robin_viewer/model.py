@@ -239,6 +239,12 @@ class Robin:
 
         return shape_coordinates(self, q)
 
+    def shape_coordinates_batch(self, q: ArrayLike) -> FloatArray:
+        """(N, 7) -> (N, 6): Algorithm 2 for N joint vectors."""
+        from robin_viewer.shape import shape_coordinates_batch
+
+        return shape_coordinates_batch(self, q)
+
     def solve_pose(
         self, position: ArrayLike, euler_xyz: ArrayLike, q1: float, q_ref: ArrayLike | None = None
     ) -> PoseSolutions:

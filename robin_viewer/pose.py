@@ -37,6 +37,12 @@ def branch_label(branch: Branch) -> str:
     return " ".join(str(v) for v in branch)
 
 
+def branch_of(q: ArrayLike) -> Branch:
+    """Algorithm 1's branch sol = [i j k] of q: signs of C3, S4, S6, 1 for + and 2 for - (ERRATA 9)."""
+    q3, q4, q6 = float(q[2]), float(q[3]), float(q[5])  # type: ignore[index]
+    return tuple(1 if v >= 0 else 2 for v in (math.cos(q3), math.sin(q4), math.sin(q6)))  # type: ignore[return-value]
+
+
 class PoseSolutions(dict[Branch, "FloatArray | None"]):
     """{(i, j, k): q (7,) or None}; `reasons[(i, j, k)]` says why a branch is None."""
 

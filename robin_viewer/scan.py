@@ -30,7 +30,8 @@ import numpy as np
 from robin_viewer import section4
 from robin_viewer.geometry import FloatArray
 from robin_viewer.model import Robin, Unreachable
-from robin_viewer.waypoints import Waypoint, save_waypoints, shape_coordinates_batch, waypoint_format, waypoints_from_q
+from robin_viewer.shape import shape_coordinates_batch
+from robin_viewer.waypoints import Waypoint, save_waypoints, waypoint_format, waypoints_from_q
 
 SECTION4_PIPE_RADIUS = math.hypot(*section4.END_EFFECTOR[:2])  # 0.36 m: section 4's probe touches this pipe
 SECTION4_WELD_Z = section4.END_EFFECTOR[2]  # 0.5612 m

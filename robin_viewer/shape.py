@@ -12,7 +12,7 @@ from eigenpy import PartialPivLU
 from numpy.typing import ArrayLike
 
 from robin_viewer.geometry import FloatArray, wrap_angle
-from robin_viewer.model import Unreachable, joint_vector
+from robin_viewer.model import Unreachable, joint_batch, joint_vector
 
 if TYPE_CHECKING:
     from robin_viewer.model import Robin
@@ -48,6 +48,28 @@ def shape_coordinates(robin: Robin, q: ArrayLike) -> FloatArray:
     t = robin.frames(joint_vector(q))
     o3, o5, o7, z7 = t[3, :3, 3], t[5, :3, 3], t[7, :3, 3], t[7, :3, 2]
     return np.array([o7[0], o7[1], o7[2], math.hypot(o3[0], o3[1]), math.hypot(o5[0], o5[1]), _alpha(o7, z7)])
+
+
+def shape_coordinates_batch(robin: Robin, q: ArrayLike) -> FloatArray:
+    """Algorithm 2 for N joint vectors: (N, 7) -> (N, 6) x, y, z, r3, r5, alpha.
+
+    The same quantities as `Robin.shape_coordinates` (eq. 14-19), taken from `frames_batch`:
+    r3, r5 are the distances of O3, O5 from z0; alpha = atan2(z7 . y_t, z7 . x_t) in the
+    tangent plane at O7, with y_t = z0 (eq. 17, 19; ERRATA 3).
+    """
+    qb = joint_batch(q)
+    if qb.shape[0] == 0:
+        return np.zeros((0, 6))
+    t = robin.frames_batch(qb)
+    o3, o5, o7, z7 = t[:, 3, :3, 3], t[:, 5, :3, 3], t[:, 7, :3, 3], t[:, 7, :3, 2]
+    phi = np.arctan2(o7[:, 1], o7[:, 0])
+    u = -np.sin(phi) * z7[:, 0] + np.cos(phi) * z7[:, 1]
+    out = np.empty((qb.shape[0], 6))
+    out[:, :3] = o7
+    out[:, 3] = np.hypot(o3[:, 0], o3[:, 1])
+    out[:, 4] = np.hypot(o5[:, 0], o5[:, 1])
+    out[:, 5] = np.arctan2(z7[:, 2], u)
+    return out
 
 
 _M_FIXED = np.hstack([np.eye(5, 3), np.zeros((5, 3))])

@@ -37,9 +37,10 @@ from numpy.typing import ArrayLike
 
 from robin_viewer.geometry import FloatArray, euler_xyz_to_matrix, matrix_to_euler_xyz
 from robin_viewer.model import Robin, joint_batch, joint_vector
+from robin_viewer.pose import Branch, branch_of
+from robin_viewer.shape import shape_coordinates_batch
 
 Format = Literal["csv", "json"]
-Branch = tuple[int, int, int]
 
 JOINT_COLUMNS = ("q1", "q2", "q3", "q4", "q5", "q6", "q7")
 SHAPE_COLUMNS = ("x", "y", "z", "r3", "r5", "alpha")  # eq. (13)
@@ -143,34 +144,6 @@ def _finite_tuple(values: object, n: int, what: str) -> tuple[float, ...]:
 
 
 # -- kinematics on batches ----------------------------------------------------------------
-def shape_coordinates_batch(robin: Robin, q: ArrayLike) -> FloatArray:
-    """Algorithm 2 for N joint vectors: (N, 7) -> (N, 6) x, y, z, r3, r5, alpha.
-
-    The same quantities as `Robin.shape_coordinates` (eq. 14-19), taken from `frames_batch`:
-    r3, r5 are the distances of O3, O5 from z0; alpha = atan2(z7 . y_t, z7 . x_t) in the
-    tangent plane at O7, with y_t = z0 (eq. 17, 19; ERRATA 3).
-    """
-    qb = joint_batch(q)
-    if qb.shape[0] == 0:
-        return np.zeros((0, 6))
-    t = robin.frames_batch(qb)
-    o3, o5, o7, z7 = t[:, 3, :3, 3], t[:, 5, :3, 3], t[:, 7, :3, 3], t[:, 7, :3, 2]
-    phi = np.arctan2(o7[:, 1], o7[:, 0])
-    u = -np.sin(phi) * z7[:, 0] + np.cos(phi) * z7[:, 1]
-    out = np.empty((qb.shape[0], 6))
-    out[:, :3] = o7
-    out[:, 3] = np.hypot(o3[:, 0], o3[:, 1])
-    out[:, 4] = np.hypot(o5[:, 0], o5[:, 1])
-    out[:, 5] = np.arctan2(z7[:, 2], u)
-    return out
-
-
-def branch_of(q: ArrayLike) -> Branch:
-    """Algorithm 1's branch sol = [i j k] of q: signs of C3, S4, S6, 1 for + and 2 for - (ERRATA 9)."""
-    q3, q4, q6 = float(q[2]), float(q[3]), float(q[5])  # type: ignore[index]
-    return tuple(1 if v >= 0 else 2 for v in (math.cos(q3), math.sin(q4), math.sin(q6)))  # type: ignore[return-value]
-
-
 def waypoints_from_q(names: Sequence[str], q: ArrayLike, robin: Robin, mode: str = "shape") -> list[Waypoint]:
     """N waypoints at the joint vectors q (N, 7), targets computed from q in one batch."""
     qb = joint_batch(q)

@@ -14,14 +14,15 @@ from hypothesis import strategies as st
 
 from robin_viewer import Robin
 from robin_viewer import waypoints as wp
+from robin_viewer.pose import branch_of
 from robin_viewer.section4 import q_init
+from robin_viewer.shape import shape_coordinates_batch
 from robin_viewer.waypoints import (
     CSV_COLUMNS,
     MAX_FILE_BYTES,
     PoseTarget,
     Waypoint,
     WaypointFileError,
-    branch_of,
     ease,
     interpolate,
     load_session,
@@ -30,7 +31,6 @@ from robin_viewer.waypoints import (
     save_session,
     save_waypoints,
     set_aside,
-    shape_coordinates_batch,
     travel_time,
     waypoints_from_q,
 )
