@@ -74,6 +74,12 @@ def build_parser() -> argparse.ArgumentParser:
     scan.add_argument("--r3", type=float, default=None, help="elbow distance r3, m (default: section 4's)")
     scan.add_argument("--r5", type=float, default=None, help="elbow distance r5, m (default: section 4's)")
     scan.add_argument("--alpha", type=float, default=None, help="last-link angle alpha, deg (default: section 4's)")
+    scan.add_argument(
+        "--max-joint-step",
+        type=float,
+        default=None,
+        help="largest joint move between neighbouring points, deg (default: the larger of 5.7 deg and twice --step)",
+    )
     scan.add_argument("--out", type=Path, required=True, help="output .csv or .json")
     return parser
 

@@ -408,7 +408,7 @@ def run_scan_command(args: argparse.Namespace) -> int:
         r3=r3 if args.r3 is None else args.r3,
         r5=r5 if args.r5 is None else args.r5,
         alpha=alpha if args.alpha is None else math.radians(args.alpha),
-        max_joint_step=getattr(args, "max_joint_step", None),
+        max_joint_step=None if args.max_joint_step is None else math.radians(args.max_joint_step),
     )
     out = Path(args.out)
     waypoint_format(out)  # a bad extension fails before the solve
