@@ -27,12 +27,10 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
 import common  # noqa: F401  (puts the checkout on sys.path)
-from common import Timed, fmt_ratio, fmt_sci, fmt_us, machine, markdown_table, replace_section, time_each, versions
-
+import numpy as np
 import pinocchio as pin
+from common import Timed, fmt_ratio, fmt_sci, fmt_us, machine, markdown_table, replace_section, time_each, versions
 
 from robin_viewer import Robin, Unreachable
 from robin_viewer.geometry import matrix_to_euler_xyz, rotation_error, wrap_angle
@@ -92,7 +90,9 @@ class Row:
 
     def cells(self, reference: float | None) -> list[str]:
         ok = self.errors[self.success]
-        iters = "n/a" if self.iterations is None else f"{np.median(self.iterations):.0f} / {np.max(self.iterations):.0f}"
+        iters = (
+            "n/a" if self.iterations is None else f"{np.median(self.iterations):.0f} / {np.max(self.iterations):.0f}"
+        )
         return [
             self.solver,
             self.start,
@@ -168,10 +168,17 @@ def dh_ikpy_chain(robin: Robin) -> Any:
     translation, orientation = np.zeros(3), np.zeros(3)
     for k, row in enumerate(robin.dh, start=1):
         links.append(
-            ikpy.link.URDFLink(f"q{k}", origin_translation=translation, origin_orientation=orientation, rotation=np.array([0.0, 0.0, 1.0]))
+            ikpy.link.URDFLink(
+                f"q{k}",
+                origin_translation=translation,
+                origin_orientation=orientation,
+                rotation=np.array([0.0, 0.0, 1.0]),
+            )
         )
         translation, orientation = np.array([row.a, 0.0, row.d]), np.array([row.alpha, 0.0, 0.0])
-    links.append(ikpy.link.URDFLink("tcp", origin_translation=translation, origin_orientation=orientation, joint_type="fixed"))
+    links.append(
+        ikpy.link.URDFLink("tcp", origin_translation=translation, origin_orientation=orientation, joint_type="fixed")
+    )
     return ikpy.chain.Chain(links, active_links_mask=[False] + [True] * 7 + [False])
 
 
@@ -191,7 +198,9 @@ def choose_rtb_tolerances(robin: Robin, ets: Any, targets: PoseTargets, n: int =
     log, typical = [], None
     for tol in 10.0 ** -np.arange(6, 31, 2):
         timed = time_each(rtb_solver(ets, tol), list(zip(targets.transforms[:n], targets.warm[:n])), warmup=0)
-        errs = np.array([pose_error(robin, qs[0], t) if qs else math.inf for (qs, _), t in zip(timed.results, targets.transforms)])
+        errs = np.array(
+            [pose_error(robin, qs[0], t) if qs else math.inf for (qs, _), t in zip(timed.results, targets.transforms)]
+        )
         log.append(f"tol {tol:.0e}: error median {np.median(errs):.1e}, worst {errs.max():.1e}, {timed.median:.0f} µs")
         if typical is None and np.median(errs) <= ACCURACY:
             typical = tol
@@ -202,13 +211,17 @@ def choose_rtb_tolerances(robin: Robin, ets: Any, targets: PoseTargets, n: int =
 
 def ikpy_solver(chain: Any) -> Callable[[np.ndarray, np.ndarray], tuple[list[np.ndarray], None]]:
     def solve(target: np.ndarray, q0: np.ndarray) -> tuple[list[np.ndarray], None]:
-        full = chain.inverse_kinematics_frame(target, initial_position=np.concatenate(([0.0], q0, [0.0])), orientation_mode="all")
+        full = chain.inverse_kinematics_frame(
+            target, initial_position=np.concatenate(([0.0], q0, [0.0])), orientation_mode="all"
+        )
         return [np.asarray(full[1:8])], None
 
     return solve
 
 
-def clik_solver(robin: Robin, dt: float, it_max: int = 1000, damp: float = 1e-12) -> Callable[[pin.SE3, np.ndarray], tuple[list[np.ndarray], int]]:
+def clik_solver(
+    robin: Robin, dt: float, it_max: int = 1000, damp: float = 1e-12
+) -> Callable[[pin.SE3, np.ndarray], tuple[list[np.ndarray], int]]:
     """pinocchio's classic inverse-kinematics loop (damped least squares on log6) on frame `tcp`."""
     rb = robin.rigid_body
     model, data, frame = rb.model, rb.data, rb.tcp
@@ -241,7 +254,9 @@ def project_nearest_branch(robin: Robin) -> Callable[..., tuple[list[np.ndarray]
     """What the app does: all 8 branches of solve_pose (it has no single-branch entry), keep the nearest."""
     two_pi = 2.0 * math.pi
 
-    def solve(position: np.ndarray, euler: np.ndarray, q1: float, q_start: list[float]) -> tuple[list[np.ndarray], None]:
+    def solve(
+        position: np.ndarray, euler: np.ndarray, q1: float, q_start: list[float]
+    ) -> tuple[list[np.ndarray], None]:
         best, best_d = None, math.inf
         for q in robin.solve_pose(position, euler, q1).values():
             if q is not None:  # on 7 floats, plain Python beats numpy's per-call overhead
@@ -263,10 +278,16 @@ def batch_row(robin: Robin, targets: PoseTargets, repeats: int = 20) -> Row:
         q, valid = robin.solve_pose_batch(*args)
         calls.append((time.perf_counter_ns() - start) * 1e-3 / len(targets.q_true))
     timed = Timed([], np.array(calls))
-    errors = np.array([max(pose_error(robin, qb, t) for qb in qn[v]) if v.any() else math.inf for qn, v, t in zip(q, valid, targets.transforms)])
+    errors = np.array(
+        [
+            max(pose_error(robin, qb, t) for qb in qn[v]) if v.any() else math.inf
+            for qn, v, t in zip(q, valid, targets.transforms)
+        ]
+    )
     success = valid.any(axis=1) & (errors < SUCCESS)
     n = len(targets.q_true)
-    note = f"{n} poses per call, time per pose (p95 over {repeats} calls); {8e6 / np.median(calls):,.0f} branch solutions/s"
+    rate = 8e6 / np.median(calls)
+    note = f"{n} poses per call, time per pose (p95 over {repeats} calls); {rate:,.0f} branch solutions/s"
     return Row("robin solve_pose_batch, 8 branches", "none", timed, success, errors, None, note)
 
 
@@ -280,10 +301,21 @@ def pose_table(robin: Robin, targets: PoseTargets) -> tuple[str, list[str], dict
     rows: list[Row] = []
 
     args = [(positions[i], targets.euler[i], targets.q_true[i, 0]) for i in range(n)]
-    rows.append(pose_row(robin, "robin solve_pose, 8 branches", "none", project_all_branches(robin), args, targets.transforms))
+    rows.append(
+        pose_row(robin, "robin solve_pose, 8 branches", "none", project_all_branches(robin), args, targets.transforms)
+    )
     for start, q_start in (("warm", targets.warm), ("cold", targets.cold)):
         args = [(positions[i], targets.euler[i], targets.q_true[i, 0], q_start[i].tolist()) for i in range(n)]
-        rows.append(pose_row(robin, "robin solve_pose, nearest branch", start, project_nearest_branch(robin), args, targets.transforms))
+        rows.append(
+            pose_row(
+                robin,
+                "robin solve_pose, nearest branch",
+                start,
+                project_nearest_branch(robin),
+                args,
+                targets.transforms,
+            )
+        )
     rows.append(batch_row(robin, targets))
 
     ets = dh_ets(robin)  # built once, outside the timing
@@ -298,7 +330,9 @@ def pose_table(robin: Robin, targets: PoseTargets) -> tuple[str, list[str], dict
         for start, q_start in (("warm", targets.warm), ("cold", targets.cold)):
             inputs = list(zip(targets.transforms, q_start))
             label = f"roboticstoolbox ik_LM, tol {tol:.0e} ({what} error <= 1e-10)"
-            rows.append(pose_row(robin, label, start, rtb_solver(ets, tol), inputs, targets.transforms, at_accuracy=True))
+            rows.append(
+                pose_row(robin, label, start, rtb_solver(ets, tol), inputs, targets.transforms, at_accuracy=True)
+            )
     for loose in (1e-10, 1e-6):
         label = f"roboticstoolbox ik_LM, tol {loose:.0e}" + (" (default)" if loose == 1e-6 else "")
         rows.append(pose_row(robin, label, "warm", rtb_solver(ets, loose), warm_inputs, targets.transforms))
@@ -309,13 +343,23 @@ def pose_table(robin: Robin, targets: PoseTargets) -> tuple[str, list[str], dict
         for start, q_start in (("warm", targets.warm), ("cold", targets.cold)):
             inputs = list(zip(targets.transforms, q_start))
             rows.append(
-                pose_row(robin, "ikpy (scipy least_squares, defaults)", start, ikpy_solver(chain), inputs, targets.transforms, at_accuracy=True)
+                pose_row(
+                    robin,
+                    "ikpy (scipy least_squares, defaults)",
+                    start,
+                    ikpy_solver(chain),
+                    inputs,
+                    targets.transforms,
+                    at_accuracy=True,
+                )
             )
 
     for dt, label in ((1.0, "pinocchio CLIK, DT = 1"), (0.1, "pinocchio CLIK, DT = 0.1 (docs)")):
         for start, q_start in (("warm", targets.warm), ("cold", targets.cold)):
             inputs = list(zip(se3, q_start))
-            rows.append(pose_row(robin, label, start, clik_solver(robin, dt), inputs, targets.transforms, at_accuracy=True))
+            rows.append(
+                pose_row(robin, label, start, clik_solver(robin, dt), inputs, targets.transforms, at_accuracy=True)
+            )
 
     peers = [r for r in rows if r.at_accuracy and r.start == "warm" and r.success_rate >= 0.99]
     fastest = min(peers, key=lambda r: r.timed.median)
@@ -415,7 +459,9 @@ def reachable_by_continuation(robin: Robin, target: np.ndarray, q_prev: np.ndarr
     return True
 
 
-def slider_step_targets(robin: Robin, n: int, rng: np.random.Generator) -> tuple[list[tuple[np.ndarray, np.ndarray]], int]:
+def slider_step_targets(
+    robin: Robin, n: int, rng: np.random.Generator
+) -> tuple[list[tuple[np.ndarray, np.ndarray]], int]:
     """(target, previous solution) pairs: a reached pose, then one slider moved by one step.
 
     Kept only where the stepped target is shown reachable (a solve from the previous pose or
@@ -487,17 +533,24 @@ def shape_table(robin: Robin, n: int, rng: np.random.Generator) -> tuple[str, li
                     f"{int(np.sum(ok[~continuous]))}."
                 )
     notes = [
-        f"Warm: {len(warm)} targets, each one slider step (5 mm on x, y, z, r3, r5; 1 deg on alpha) from a reached "
-        f"pose, solved from that pose; {dropped} stepped targets that the analytic solver reached neither from there nor "
-        "from 10 random starts (taken as beyond the workspace) were drawn again.",
-        f"Of the warm targets, {continuous.sum()} can be followed from the previous pose in 10 sub-steps of warm "
-        f"solves; the other {int(np.sum(~continuous))} lie past a fold of the workspace as seen from there (G "
-        "nearly singular on the way), reachable only by a jump to another configuration. Success on each part:",
+        (
+            f"Warm: {len(warm)} targets, each one slider step (5 mm on x, y, z, r3, r5; 1 deg on alpha) from a "
+            f"reached pose, solved from that pose; {dropped} stepped targets that the analytic solver reached neither "
+            "from there nor from 10 random starts (taken as beyond the workspace) were drawn again."
+        ),
+        (
+            f"Of the warm targets, {continuous.sum()} can be followed from the previous pose in 10 sub-steps of warm "
+            f"solves; the other {int(np.sum(~continuous))} lie past a fold of the workspace as seen from there (G "
+            "nearly singular on the way), reachable only by a jump to another configuration. Success on each part:"
+        ),
         *[f"  {line}" for line in warm_notes],
         f"Section 4: the nine targets of figures 5-7 from Q_init (q7 = 0), {SECTION4_REPEATS} times each.",
         f"Random: {len(cold)} targets = Algorithm 2 of random joints, each from an unrelated random start.",
-        "`solve_shape` rows share q2 from r3 (eq. 20), Newton-Raphson (eq. 23) with backtracking and a damped step "
-        "near singular G; they differ in G (one-step finite differences, the report's, or analytic) and the stop.",
+        (
+            "`solve_shape` rows share q2 from r3 (eq. 20), Newton-Raphson (eq. 23) with backtracking and a damped "
+            "step near singular G; they differ in G (one-step finite differences, the report's, or analytic) and "
+            "the stop."
+        ),
     ]
     if AS_PRINTED_LOOSE not in methods:
         notes.append("bench/kinematics.py (the as-printed baseline) was not importable: its rows are missing.")
@@ -514,7 +567,8 @@ def verdicts(pose: dict[str, float], shape: dict[str, float]) -> list[str]:
         line(
             pose["all8_median"] <= pose["fastest_peer"] and pose["all8_success"] == 1.0,
             f"solve_pose, all 8 branches: median {pose['all8_median']:.1f} µs vs the fastest peer's warm median "
-            f"{pose['fastest_peer']:.1f} µs at 1e-10 (<= required), success {100 * pose['all8_success']:.1f} % (100 % required).",
+            f"{pose['fastest_peer']:.1f} µs at 1e-10 (<= required), "
+            f"success {100 * pose['all8_success']:.1f} % (100 % required).",
         ),
         line(
             pose["all8_median"] <= pose["rtb_literal"],
@@ -524,8 +578,8 @@ def verdicts(pose: dict[str, float], shape: dict[str, float]) -> list[str]:
         ),
         line(
             pose["nearest_median"] <= pose["fastest_peer"] / 4,
-            f"one branch <= a quarter of the fastest peer ({pose['fastest_peer'] / 4:.1f} µs): there is no single-branch "
-            f"entry point; all 8 + nearest takes {pose['nearest_median']:.1f} µs; solve_pose_batch costs "
+            f"one branch <= a quarter of the fastest peer ({pose['fastest_peer'] / 4:.1f} µs): there is no "
+            f"single-branch entry point; all 8 + nearest takes {pose['nearest_median']:.1f} µs; solve_pose_batch costs "
             f"{1e6 / pose['batch_branch_per_s']:.2f} µs per branch solution.",
         ),
         line(
@@ -547,7 +601,12 @@ def verdicts(pose: dict[str, float], shape: dict[str, float]) -> list[str]:
             )
         )
     success = shape[f"success|{ANALYTIC}|{WARM}"]
-    out.append(line(success >= 0.999, f"solve_shape warm success (converged, error <= 1e-6): {100 * success:.1f} % (>= 99.9 % required)."))
+    out.append(
+        line(
+            success >= 0.999,
+            f"solve_shape warm success (converged, error <= 1e-6): {100 * success:.1f} % (>= 99.9 % required).",
+        )
+    )
     return out
 
 
@@ -558,7 +617,10 @@ def report(n: int, seed: int) -> str:
     pose, pose_notes, pose_facts = pose_table(robin, pose_targets(robin, n, rng))
     shape, shape_notes, shape_facts = shape_table(robin, n, rng)
     elapsed = time.perf_counter() - started
-    bullet = lambda lines: "\n".join(f"  - {v.strip()}" if v.startswith("  ") else f"- {v}" for v in lines)  # noqa: E731
+
+    def bullet(lines: list[str]) -> str:  # a line indented by two spaces is a sub-item
+        return "\n".join(f"  - {v.strip()}" if v.startswith("  ") else f"- {v}" for v in lines)
+
     return f"""### Peer benchmark (`python bench/peers.py`, seed {seed}, {n} targets, {elapsed:.0f} s)
 
 Machine: {machine()}.
