@@ -103,6 +103,11 @@ def _tuple(values: ArrayLike) -> tuple[float, ...]:
     return tuple(float(v) for v in np.asarray(values, dtype=float).tolist())
 
 
+def _joints(q: ArrayLike) -> tuple[float, ...]:
+    """q as a tuple in (-pi, pi]; angles already there are kept bit for bit (wrap_angle rounds them)."""
+    return tuple(v if -math.pi < v <= math.pi else float(wrap_angle(v)) for v in _tuple(q))
+
+
 def _finite(value: object, name: str) -> float:
     try:
         v = float(value)  # type: ignore[arg-type]
@@ -166,7 +171,7 @@ class Controller:
         self._listeners: list[Callable[[RobotState], None]] = []
         self.solves = 0  # solver runs, for the coalescing tests and the benchmark
         self.requests = 0
-        qt = _tuple(wrap_angle(q))
+        qt = _joints(q)
         self._state = self._reloaded(
             RobotState(qt, Mode.SHAPE, (), PoseTarget((0.0,) * 3, (0.0,) * 3, 0.0, BRANCHES[0]), qt, (), Status(True, "")),
             Mode.SHAPE,
@@ -331,7 +336,8 @@ class Controller:
                 try:
                     sol = self.robin.solve_shape(target, q0)
                 except Unreachable as exc:
-                    return replace(state, status=Status(False, f"preset {name}: {exc}", exc.coordinate), source="preset", changed=())
+                    coordinate = _coordinate_of(exc, [])
+                    return replace(state, status=Status(False, f"preset {name}: {exc}", coordinate), source="preset", changed=())
                 err = shape_error(self.robin, sol.q, target)
                 if not sol.converged or not float(err.max()) <= FK_TOLERANCE:
                     name_ = SHAPE_NAMES[int(np.argmax(err))]
@@ -340,7 +346,7 @@ class Controller:
                 text += f": {sol.iterations} iterations from Q_init, residual {float(err.max()):.1e}"
             if not np.all(np.isfinite(self.robin.frames(q))):
                 return replace(state, status=Status(False, f"preset {name}: FK not finite"), source="preset", changed=())
-            return self._reloaded(replace(state, q=_tuple(wrap_angle(q))), state.mode, Status(True, text), source="preset")
+            return self._reloaded(replace(state, q=_joints(q)), state.mode, Status(True, text), source="preset")
 
         return self._command(command)
 
@@ -399,7 +405,8 @@ class Controller:
             if not converged:
                 q, iterations, converged = self._continuation(state.q, target, q, iterations)
         except Unreachable as exc:
-            return replace(asked, status=Status(False, f"{exc.coordinate} out of reach: {exc}; holding the last valid pose", exc.coordinate))
+            coordinate = _coordinate_of(exc, changed)
+            return replace(asked, status=Status(False, f"{coordinate} out of reach: {exc}; holding the last valid pose", coordinate))
         except ValueError as exc:
             return replace(asked, status=Status(False, f"{what}: {exc}; holding the last valid pose", changed[0] if changed else None))
         err = shape_error(robin, q, target) if np.all(np.isfinite(q)) else np.full(6, np.inf)
@@ -469,7 +476,7 @@ class Controller:
             return replace(asked, status=Status(False, f"{violation}; holding the last valid pose", name))
         if not np.all(np.isfinite(robin.frames(q))):
             return replace(asked, status=Status(False, "FK not finite; holding the last valid pose"))
-        return replace(asked, q=_tuple(wrap_angle(q)), status=Status(True, "ok: joints set"))
+        return replace(asked, q=_joints(q), status=Status(True, "ok: joints set"))
 
     # -- loading targets from the joints -------------------------------------------------
     def _reloaded(self, state: RobotState, mode: Mode, status: Status, *, source: str, bump: bool = True) -> RobotState:
@@ -492,6 +499,14 @@ class Controller:
             source=source,
             changed=(),
         )
+
+
+def _coordinate_of(exc: Unreachable, changed: list[str]) -> str:
+    """The shape coordinate to blame: the solver's, or for "position" the x, y, z just changed."""
+    if exc.coordinate in SHAPE_NAMES:
+        return exc.coordinate
+    moved = [c for c in changed if c in ("x", "y", "z")]
+    return ", ".join(moved) if exc.coordinate == "position" and moved else exc.coordinate
 
 
 def _vec(values: ArrayLike | None, n: int, name: str) -> list[float]:
