@@ -6,6 +6,7 @@ Deterministic (derandomize, no example database) and bounded, so the file runs i
   Euler beta = +-90 deg: no exception, no NaN, a valid solution wherever one exists.
 - Algorithm 3 from warm starts 0.05 rad away converges to 1e-10.
 - Unreachable shape targets raise Unreachable naming the coordinate.
+- The GUI controller under random event sequences never shows a NaN and holds FK-confirmed joints.
 """
 
 from __future__ import annotations
@@ -16,7 +17,7 @@ import numpy as np
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
-from robin_viewer import BRANCHES, Robin, Unreachable
+from robin_viewer import BRANCHES, SHAPE_NAMES, Robin, Unreachable
 from robin_viewer.geometry import euler_xyz_to_matrix, matrix_to_euler_xyz, rotation_error, wrap_angle
 
 PROPERTY = settings(
@@ -253,3 +254,125 @@ def test_unreachable_shape_targets_name_the_coordinate(case, q_init):
         assert isinstance(error, ValueError) and str(error)
     else:
         raise AssertionError(f"no Unreachable for {target} ({coordinate})")
+
+
+# -- the GUI controller (robin_viewer/app/controller.py) ----------------------------------
+slider = st.floats(-4.0, 4.0, allow_nan=False)  # any slider value, most of them out of reach
+small = st.floats(-0.01, 0.01, allow_nan=False)  # one slider step / one gizmo increment
+controller_events = st.one_of(
+    st.tuples(st.just("shape"), st.sampled_from(SHAPE_NAMES), slider),
+    st.tuples(st.just("shape step"), st.sampled_from(SHAPE_NAMES), small),
+    st.tuples(st.just("pose"), st.integers(0, 6), slider),
+    st.tuples(st.just("pose step"), st.integers(0, 6), small),
+    st.tuples(st.just("joint"), st.integers(1, 7), slider),
+    st.tuples(st.just("branch"), st.sampled_from(BRANCHES)),
+    st.tuples(st.just("gizmo drag"), st.lists(st.tuples(small, small, small), min_size=1, max_size=5)),
+    st.tuples(st.just("gizmo jump"), st.tuples(slider, slider, slider), st.tuples(angles, angles, angles)),
+    st.tuples(st.just("non-finite"), st.sampled_from(["shape", "pose", "joints"])),
+)
+# a session: stretches of events, each after a mode switch (events of a hidden mode are dropped)
+sessions = st.lists(
+    st.tuples(st.sampled_from(["Shape", "Full pose", "Joints"]), st.lists(controller_events, max_size=6)),
+    min_size=1,
+    max_size=5,
+).map(lambda stretches: [e for mode, events in stretches for e in [("mode", mode), *events]])
+
+
+def _send(controller, event) -> None:
+    """One GUI event, as app/controls.py sends it."""
+    from robin_viewer.app.controller import POSE_NAMES, Mode
+
+    state, kind = controller.state, event[0]
+    if kind == "mode":
+        controller.set_mode(event[1])
+    elif kind == "shape":
+        controller.request_shape(origin="gui", **{event[1]: event[2]})
+    elif kind == "shape step":
+        value = state.shape_target[SHAPE_NAMES.index(event[1])] + event[2]
+        controller.request_shape(origin="gui", **{event[1]: value})
+    elif kind == "pose":
+        controller.request_pose(origin="gui", **{POSE_NAMES[event[1]]: event[2]})
+    elif kind == "pose step":
+        value = state.pose_target.values()[event[1]] + event[2]
+        controller.request_pose(origin="gui", **{POSE_NAMES[event[1]]: value})
+    elif kind == "joint":
+        controller.request_joints(origin="gui", **{f"q{event[1]}": event[2]})
+    elif kind == "branch":
+        controller.request_pose(branch=event[1], origin="gui")
+    elif kind == "gizmo drag":  # the updates of one drag, each from the target the last one left
+        for dx, dy, dz in event[1]:
+            now = controller.state
+            if now.mode == Mode.SHAPE:
+                x, y, z = now.shape_target[:3]
+                controller.request_shape(origin="gizmo", x=x + dx, y=y + dy, z=z + dz)
+            else:
+                p = now.pose_target.position
+                controller.request_pose(position=(p[0] + dx, p[1] + dy, p[2] + dz), origin="gizmo")
+    elif kind == "gizmo jump":
+        if state.mode == Mode.SHAPE:
+            controller.request_shape(origin="gizmo", x=event[1][0], y=event[1][1], z=event[1][2])
+        else:
+            controller.request_pose(position=event[1], euler_xyz=event[2], origin="gizmo")
+    else:  # a NaN or infinity from anywhere is refused and changes nothing
+        send = {
+            "shape": lambda: controller.request_shape(r5=math.nan),
+            "pose": lambda: controller.request_pose(q1=math.inf),
+            "joints": lambda: controller.request_joints(q4=-math.inf),
+        }[event[1]]
+        try:
+            send()
+        except ValueError:
+            pass
+        else:
+            raise AssertionError(f"a non-finite {event[1]} value was accepted")
+        assert controller.state == state
+
+
+def _confirmed(robin: Robin, state, before) -> None:
+    """The state holds finite joints that FK confirms against the target that produced them."""
+    from robin_viewer.app.controller import FK_TOLERANCE, Mode
+
+    q = np.array(state.q)
+    assert q.shape == (7,) and np.all(np.isfinite(q)) and np.all(np.isfinite(robin.frames(q)))
+    if not state.status.ok:  # an unreachable target: the last valid pose is held, the coordinate named
+        assert state.q == before.q, state.status.text
+        assert state.status.text
+        return
+    if state.source == "mode":
+        assert state.q == before.q  # switching modes never moves the arm
+    elif state.source == "shape":
+        assert state.mode == Mode.SHAPE
+        d = robin.shape_coordinates(q) - np.array(state.shape_target)
+        d[5] = wrap_angle(d[5])
+        assert np.max(np.abs(d)) <= FK_TOLERANCE, (d, state.status.text)
+    elif state.source == "pose":
+        assert state.mode == Mode.POSE
+        target = state.pose_target
+        gap = pose_gap(robin, q, np.array(target.position), euler_xyz_to_matrix(target.euler_xyz))
+        assert max(gap) <= FK_TOLERANCE and abs(wrap_angle(q[0] - target.q1)) <= 1e-12
+        assert target.branch in state.reachable
+    elif state.source == "joints":
+        assert np.max(np.abs(wrap_angle(q - np.array(state.joint_target)))) <= 1e-12
+
+
+@settings(derandomize=True, database=None, deadline=None, max_examples=80, suppress_health_check=[HealthCheck.too_slow])
+@given(sessions)
+def test_gui_controller_under_random_events(events):
+    """Any slider value (reachable or not), mode switches, branch changes, gizmo drags: the scene
+    (every state a listener receives) never gets a NaN, and the held pose is one FK confirms."""
+    from robin_viewer.app.controller import Controller
+    from robin_viewer.section4 import q_init
+
+    robin = Robin()
+    controller = Controller(robin, q_init())
+    shown = []
+    controller.subscribe(shown.append)
+    for event in events:
+        before = controller.state
+        _send(controller, event)
+        assert controller.wait_idle(5.0)
+        _confirmed(robin, controller.state, before)
+    for state in shown:
+        assert np.all(np.isfinite(state.q)) and np.all(np.isfinite(robin.frames(state.q)))
+    versions = [state.version for state in shown]
+    assert versions == sorted(set(versions))  # one commit at a time, in order
