@@ -246,12 +246,17 @@ class Robin:
         return shape_coordinates_batch(self, q)
 
     def solve_pose(
-        self, position: ArrayLike, euler_xyz: ArrayLike, q1: float, q_ref: ArrayLike | None = None
+        self,
+        position: ArrayLike,
+        euler_xyz: ArrayLike,
+        q1: float,
+        q_ref: ArrayLike | None = None,
+        branches: tuple[tuple[int, int, int], ...] | None = None,
     ) -> PoseSolutions:
-        """All 8 branches of the analytic inverse model (Algorithm 1)."""
-        from robin_viewer.pose import solve_pose
+        """The 8 branches (or those given) of the analytic inverse model (Algorithm 1)."""
+        from robin_viewer.pose import BRANCHES, solve_pose
 
-        return solve_pose(self, position, euler_xyz, q1, q_ref=q_ref)
+        return solve_pose(self, position, euler_xyz, q1, q_ref=q_ref, branches=branches or BRANCHES)
 
     def solve_pose_batch(
         self, positions: ArrayLike, euler_xyz: ArrayLike, q1: ArrayLike

@@ -33,6 +33,14 @@ S4_SQUARED_ROUNDING = 1e-14
 OK, C4_OUT, S3_OUT = range(3)  # per pose: why no branch exists
 
 
+def _wrists_of(branches: tuple[Branch, ...]) -> dict[tuple[int, int], tuple[int, ...]]:
+    """The arm solutions (i, j) the branches need, each with its wrist signs k."""
+    return {(i, j): tuple(b[2] for b in branches if b[:2] == (i, j)) for i, j in sorted({b[:2] for b in branches})}
+
+
+_ALL_WRISTS = _wrists_of(BRANCHES)
+
+
 def branch_label(branch: Branch) -> str:
     return " ".join(str(v) for v in branch)
 
@@ -71,12 +79,16 @@ def solve_pose(
     euler_xyz: ArrayLike,
     q1: float,
     q_ref: ArrayLike | None = None,
+    branches: tuple[Branch, ...] = BRANCHES,
 ) -> PoseSolutions:
     """Algorithm 1 for one pose: {(i, j, k): q (7,) or None}, with the reasons.
 
     q_ref (7,) gives the joints kept where the pose leaves one free: q3 where S4 = 0 (arm
     stretched), q5 where S6 = 0 (wrist aligned); the current joints, in the app. Default 0.
+    `branches` limits the work (and the result) to those branches.
     """
+    if not branches or not set(branches) <= set(BRANCHES):
+        raise ValueError(f"branches must be some of {BRANCHES}, got {branches!r}")
     x, y, z = _finite_floats(position, 3, "position")
     alpha, beta, gamma = _finite_floats(euler_xyz, 3, "euler_xyz")
     q1 = float(q1)
@@ -99,7 +111,7 @@ def solve_pose(
             f"C4 = {c4:.4f}, |C4| > 1: the wrist centre O5 is out of the arm's reach "
             f"with q1 = {math.degrees(q1):.1f} deg (eq. 6)"
         )
-        return PoseSolutions(dict.fromkeys(BRANCHES), dict.fromkeys(BRANCHES, reason))
+        return PoseSolutions(dict.fromkeys(branches), dict.fromkeys(branches, reason))
     c4 = max(-1.0, min(1.0, c4))
     s4_abs = math.sqrt(1.0 - c4 * c4)
     s3s4 = -(p2 - l1) / l3  # eq. (7): S3 S4
@@ -108,11 +120,12 @@ def solve_pose(
             f"|S3| = {abs(s3s4) / max(s4_abs, 1e-300):.4f} > 1: O5 is {abs(p2 - l1):.4f} m off the plane "
             f"q3 can reach with q1 = {math.degrees(q1):.1f} deg (eq. 7)"
         )
-        return PoseSolutions(dict.fromkeys(BRANCHES), dict.fromkeys(BRANCHES, reason))
+        return PoseSolutions(dict.fromkeys(branches), dict.fromkeys(branches, reason))
     s4_abs = max(s4_abs, abs(s3s4))
 
     rows: dict[Branch, list[float]] = {}
-    for i, j in itertools.product((1, 2), repeat=2):
+    wrists = _ALL_WRISTS if branches is BRANCHES else _wrists_of(branches)
+    for (i, j), ks in wrists.items():
         s4 = _SIGN[j] * s4_abs
         # S4 = 0: the arm is stretched and q3 turns nothing; keep the reference q3
         s3 = math.sin(ref[2]) if s4_abs < SINGULAR else max(-1.0, min(1.0, s3s4 / s4))
@@ -144,7 +157,7 @@ def solve_pose(
         c = z4[0] * x7[0] + z4[1] * x7[1] + z4[2] * x7[2]
         s6_abs = math.hypot(r47_02, r47_12)  # |S6| from column 3 of eq. (9): no cancellation near C6 = +-1
         q3, q4 = math.atan2(s3, c3), math.atan2(s4, c4)
-        for k in (1, 2):
+        for k in ks:
             sk = _SIGN[k]
             s6 = sk * s6_abs
             # eq. (10): S5 = R[2,3] / S6, C5 = R[1,3] / S6; only the sign of S6 matters.
@@ -154,9 +167,9 @@ def solve_pose(
             # q7 from x7 against x6 and y6 rather than R[3, 1:2] / S6: exact as S6 -> 0
             q7 = math.atan2(-s5 * a + c5 * b, c6 * (c5 * a + s5 * b) - s6 * c)
             rows[(i, j, k)] = [q1, q2, q3, q4, q5, math.atan2(s6, c6), q7]
-    q_all = np.array([rows[b] for b in BRANCHES])
+    q_all = np.array([rows[b] for b in branches])
     q_all = np.pi - np.mod(np.pi - q_all, 2.0 * np.pi)  # wrap to (-pi, pi]
-    solutions: dict[Branch, FloatArray | None] = dict(zip(BRANCHES, q_all))
+    solutions: dict[Branch, FloatArray | None] = dict(zip(branches, q_all))
     reasons: dict[Branch, str] = {}
     if robin.limits is not None:
         for branch, q in solutions.items():

@@ -141,3 +141,18 @@ def test_joint_limits_exclude_branches():
 def test_bad_input_raises_value_error(args):
     with pytest.raises(ValueError):
         Robin().solve_pose(*args)
+
+
+def test_a_subset_of_branches_equals_the_full_solve():
+    robin = Robin()
+    q = np.array([0.3, -0.4, 0.5, 1.2, 0.7, 0.9, 0.2])
+    full = robin.solve_pose(*pose_of(robin, q), q[0])
+    for chosen in ((BRANCHES[5],), (BRANCHES[0], BRANCHES[7]), BRANCHES[2:6]):
+        part = robin.solve_pose(*pose_of(robin, q), q[0], branches=chosen)
+        assert list(part) == list(chosen)
+        for branch in chosen:
+            np.testing.assert_array_equal(part[branch], full[branch])
+    far = robin.solve_pose([2.0, 0, 0], [0, 0, 0], 0.0, branches=(BRANCHES[3],))
+    assert far[BRANCHES[3]] is None and "C4" in far.reasons[BRANCHES[3]]
+    with pytest.raises(ValueError, match="branches"):
+        robin.solve_pose(*pose_of(robin, q), q[0], branches=((3, 1, 1),))
