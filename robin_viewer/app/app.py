@@ -94,7 +94,7 @@ class RobinApp:
         view = StateView(
             state,
             frames,
-            tuple(self.robin.shape_coordinates(q)),
+            state.shape_of_q or tuple(self.robin.shape_coordinates(q)),
             tuple(frames[7, :3, 3]),
             tuple(matrix_to_euler_xyz(frames[7, :3, :3])),
             body_clearance(frames, self.options.pipe_radius, self._radii),

@@ -82,6 +82,7 @@ class RobotState:
     version: int = 0
     source: str = "start"  # what made this state: start, shape, pose, joints, mode, preset
     changed: tuple[tuple[str, str], ...] = ()  # (coordinate, origin) the last request changed
+    shape_of_q: tuple[float, ...] | None = None  # Algorithm 2 of q when the FK check computed it
 
     @property
     def changed_by(self) -> dict[str, str]:
@@ -118,9 +119,9 @@ def _finite(value: object, name: str) -> float:
     return v
 
 
-def shape_error(robin: Robin, q: ArrayLike, target: ArrayLike) -> np.ndarray:
+def shape_error(robin: Robin, q: ArrayLike, target: ArrayLike, achieved: np.ndarray | None = None) -> np.ndarray:
     """|Algorithm 2 of q - target| per coordinate, alpha wrapped."""
-    diff = robin.shape_coordinates(q) - np.asarray(target, dtype=float)
+    diff = (robin.shape_coordinates(q) if achieved is None else achieved) - np.asarray(target, dtype=float)
     diff[5] = wrap_angle(diff[5])
     return np.abs(diff)
 
@@ -387,6 +388,8 @@ class Controller:
         self._commit(replace(new, status=replace(new.status, solve_ms=ms), changed=tuple(job.changed.items())))
 
     def _commit(self, state: RobotState) -> None:
+        if state.shape_of_q is not None and state.source != "shape":
+            state = replace(state, shape_of_q=None)  # computed for another q (a held pose keeps it, see _solve_shape)
         q = np.asarray(state.q)
         assert q.shape == (7,) and np.all(np.isfinite(q)), "only finite joint vectors are committed"
         with self._lock:
@@ -409,7 +412,9 @@ class Controller:
             return replace(asked, status=Status(False, f"{coordinate} out of reach: {exc}; holding the last valid pose", coordinate))
         except ValueError as exc:
             return replace(asked, status=Status(False, f"{what}: {exc}; holding the last valid pose", changed[0] if changed else None))
-        err = shape_error(robin, q, target) if np.all(np.isfinite(q)) else np.full(6, np.inf)
+        finite = bool(np.all(np.isfinite(q)))
+        achieved = robin.shape_coordinates(q) if finite else None
+        err = shape_error(robin, q, target, achieved) if finite else np.full(6, np.inf)
         worst = int(np.argmax(err))
         residual = float(err[worst])
         if not converged or not residual <= FK_TOLERANCE:
@@ -417,7 +422,9 @@ class Controller:
             text = f"{name} not reached: no convergence from the current joints (residual {residual:.1e} in {name}); holding the last valid pose"
             return replace(asked, status=Status(False, text, name, iterations, residual))
         text = f"ok: {iterations} iterations, residual {residual:.1e}"
-        return replace(asked, q=_tuple(q), joint_target=_tuple(q), status=Status(True, text, None, iterations, residual))
+        return replace(
+            asked, q=_tuple(q), joint_target=_tuple(q), status=Status(True, text, None, iterations, residual), shape_of_q=_tuple(achieved)
+        )
 
     def _continuation(self, q0: tuple[float, ...], target: tuple[float, ...], q_best: np.ndarray, iterations: int) -> tuple[np.ndarray, int, bool]:
         """Walk from the current shape to the target in sub-targets, each solved from the last."""

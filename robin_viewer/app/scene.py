@@ -173,7 +173,7 @@ class RobotScene:
         pipe = pipe_mesh(pipe_radius, z_min, z_max)
         # see-through, so the parts of the arm behind the pipe stay visible
         self.pipe = scene.add_mesh_simple(
-            "/pipe", pipe.vertices, pipe.faces, color=PIPE_COLOUR, opacity=PIPE_OPACITY, cast_shadow=False, receive_shadow=False
+            "/pipe", pipe.vertices, pipe.faces, color=PIPE_COLOUR, opacity=PIPE_OPACITY, material="toon3", cast_shadow=False, receive_shadow=False
         )
         weld = weld_mesh(pipe_radius, weld_z)
         self.weld = scene.add_mesh_simple("/weld", weld.vertices, weld.faces, color=WELD_COLOUR, cast_shadow=False)
