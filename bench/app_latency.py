@@ -25,15 +25,20 @@ import viser
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "tests"))
 
-from robin_viewer.app import AppOptions, RobinApp  # noqa: E402
-from robin_viewer.app.controller import Controller  # noqa: E402
-from robin_viewer.section4 import q_init  # noqa: E402
+from robin_viewer.app import AppOptions, RobinApp
+from robin_viewer.app.controller import Controller
+from robin_viewer.section4 import q_init
 
 
 def percentiles(ms: list[float]) -> dict[str, float]:
     a = np.asarray(ms)
-    return {"n": len(a), "p50": float(np.percentile(a, 50)), "p95": float(np.percentile(a, 95)),
-            "p99": float(np.percentile(a, 99)), "max": float(a.max())}
+    return {
+        "n": len(a),
+        "p50": float(np.percentile(a, 50)),
+        "p95": float(np.percentile(a, 95)),
+        "p99": float(np.percentile(a, 99)),
+        "max": float(a.max()),
+    }
 
 
 def table(title: str, rows: list[tuple[str, dict[str, float]]], baseline: str | None = None) -> None:
@@ -52,9 +57,14 @@ def sweeps(app: RobinApp) -> list[tuple[str, float]]:
     """Slider drags an operator makes: each coordinate out and back in slider steps."""
     t = app.controller.state.shape_target
     out: list[tuple[str, float]] = []
-    for name, lo, hi, step in (("r3", 0.406, 0.49, 0.001), ("r5", 0.40, 0.47, 0.001), ("alpha", 80.0, 100.0, 0.1),
-                               ("z", 0.52, 0.60, 0.001), ("x", 0.34, 0.38, 0.001)):
-        n = int(round((hi - lo) / step))
+    for name, lo, hi, step in (
+        ("r3", 0.406, 0.49, 0.001),
+        ("r5", 0.40, 0.47, 0.001),
+        ("alpha", 80.0, 100.0, 0.1),
+        ("z", 0.52, 0.60, 0.001),
+        ("x", 0.34, 0.38, 0.001),
+    ):
+        n = round((hi - lo) / step)
         values = [round(lo + k * step, 4) for k in range(n + 1)]
         out += [(name, v) for v in values + values[::-1]]
         # back to the start value so the next sweep starts from section 4
@@ -112,8 +122,10 @@ def server_side(events: int) -> None:
         ]
         table("Server side: one slider event (target p99 <= 2 ms)", rows, baseline="solve_shape alone (baseline)")
         p99 = percentiles(handled)["p99"]
-        print(f"\nend-to-end p99 {p99:.3f} ms: {'meets' if p99 <= 2.0 else 'MISSES'} the 2 ms target"
-              f"; {app.controller.solves} solves for {app.controller.requests} requests, {len(bad)} targets not reached")
+        print(
+            f"\nend-to-end p99 {p99:.3f} ms: {'meets' if p99 <= 2.0 else 'MISSES'} the 2 ms target"
+            f"; {app.controller.solves} solves for {app.controller.requests} requests, {len(bad)} targets not reached"
+        )
     finally:
         server.stop()
 
@@ -159,7 +171,10 @@ def browser_side(events: int, pace: float) -> None:
                 results = []
                 thumb = page.locator(f'[id="{input_id(page, "r3")}"] [role="slider"]')
                 thumb.focus()
-                pairs = [measure(lambda k=k: page.keyboard.press("ArrowRight" if (k // 30) % 2 == 0 else "ArrowLeft")) for k in range(events)]
+                pairs = [
+                    measure(lambda k=k: page.keyboard.press("ArrowRight" if (k // 30) % 2 == 0 else "ArrowLeft"))
+                    for k in range(events)
+                ]
                 results.append(("r3 thumb, arrow key: input event -> joints", percentiles([a for a, _ in pairs])))
                 results.append(("r3 thumb, arrow key: Playwright call -> joints", percentiles([c for _, c in pairs])))
                 box = number_box(page, "r5")
@@ -181,10 +196,16 @@ def browser_side(events: int, pace: float) -> None:
                     time.sleep(pace)
                 results.append(("Playwright key press alone (baseline)", percentiles(rtt)))
                 fps = page.evaluate(FPS)
-                table(f"Browser input -> new joints on the server (target p95 <= 30 ms); one input every {pace * 1e3:.0f} ms,"
-                      f" page renders {fps:.0f} frames/s (software WebGL)", results, baseline="Playwright key press alone (baseline)")
+                table(
+                    f"Browser input -> new joints on the server (target p95 <= 30 ms); one input every {pace * 1e3:.0f} ms,"
+                    f" page renders {fps:.0f} frames/s (software WebGL)",
+                    results,
+                    baseline="Playwright key press alone (baseline)",
+                )
                 worst = max(s["p95"] for name, s in results if "input event" in name)
-                print(f"\nworst p95, input event -> joints: {worst:.1f} ms: {'meets' if worst <= 30.0 else 'MISSES'} the 30 ms target")
+                print(
+                    f"\nworst p95, input event -> joints: {worst:.1f} ms: {'meets' if worst <= 30.0 else 'MISSES'} the 30 ms target"
+                )
             finally:
                 b.close()
     finally:

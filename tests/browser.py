@@ -159,3 +159,34 @@ def canvas_pixels(page):  # type: ignore[no-untyped-def]
 
     png = page.locator("canvas").first.screenshot()
     return np.asarray(Image.open(io.BytesIO(png)).convert("RGB"))
+
+
+def screenshot(out: Path) -> None:
+    """The README's screenshot: the app at its start pose, notices closed."""
+    from playwright.sync_api import sync_playwright
+
+    live = LiveApp()
+    try:
+        with sync_playwright() as p:
+            b = p.chromium.launch(executable_path=chromium_path(), headless=True, args=CHROMIUM_ARGS)
+            try:
+                page = open_page(b, live, settle=4.0)
+                for button in page.locator(".mantine-Notification-root button").all():
+                    button.click()  # the "software WebGL" notice
+                time.sleep(1.5)
+                out.parent.mkdir(parents=True, exist_ok=True)
+                page.screenshot(path=str(out))
+            finally:
+                b.close()
+    finally:
+        live.stop()
+
+
+if __name__ == "__main__":
+    import argparse
+
+    parser = argparse.ArgumentParser(description="Take the README's screenshot of the app in headless chromium")
+    parser.add_argument(
+        "out", type=Path, nargs="?", default=Path(__file__).resolve().parent.parent / "docs" / "screenshot.png"
+    )
+    screenshot(parser.parse_args().out)

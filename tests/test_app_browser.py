@@ -123,7 +123,9 @@ def test_two_pages_show_the_same_robot(browser, page, live_app):  # noqa: F811
         q = app.controller.state.q
         for p in (page, other):
             assert wait_until(lambda p=p: abs(read_number(p, "r3") - r3) < 1e-9, 5.0)
-            assert wait_until(lambda p=p: all(abs(read_number(p, f"q{i + 1}") - math.degrees(q[i])) < 0.006 for i in range(7)), 5.0)
+            assert wait_until(
+                lambda p=p: all(abs(read_number(p, f"q{i + 1}") - math.degrees(q[i])) < 0.006 for i in range(7)), 5.0
+            )
         # and a change from the second page shows on the first
         choose(other, "Mode", Mode.POSE.value)
         assert wait_until(lambda: app.controller.state.mode == Mode.POSE)

@@ -96,9 +96,17 @@ def test_a_shape_request_is_solve_shape_from_the_previous_joints(controller: Con
 
 @pytest.mark.parametrize(
     ("changes", "coordinate"),
-    [({"r3": 0.3}, "r3"), ({"r3": 0.51}, "r3"), ({"r5": 0.79}, "r5"), ({"z": 1.25}, "z"), ({"x": 0.0, "y": 0.0}, "x, y")],
+    [
+        ({"r3": 0.3}, "r3"),
+        ({"r3": 0.51}, "r3"),
+        ({"r5": 0.79}, "r5"),
+        ({"z": 1.25}, "z"),
+        ({"x": 0.0, "y": 0.0}, "x, y"),
+    ],
 )
-def test_an_unreachable_shape_target_holds_the_pose_and_names_the_coordinate(controller: Controller, changes, coordinate) -> None:
+def test_an_unreachable_shape_target_holds_the_pose_and_names_the_coordinate(
+    controller: Controller, changes, coordinate
+) -> None:
     before = controller.state
     controller.request_shape(**changes)
     state = controller.state
@@ -145,7 +153,6 @@ class _BrokenSolver(Robin):
 @dataclass(frozen=True)
 class _NeverConverges(Robin):
     def solve_shape(self, target, q_init, **options):  # type: ignore[no-untyped-def]
-        sol = Robin.solve_shape(self, target, q_init, **options)
         return ShapeSolution(np.asarray(q_init, dtype=float), 30, 1e-3, False, "no convergence")
 
 

@@ -21,7 +21,7 @@ import numpy as np
 import pytest
 import viser
 
-from robin_viewer.app import AppOptions, Mode, RobinApp
+from robin_viewer.app import AppOptions, RobinApp
 from robin_viewer.app.controls import PRESET_NONE, PRESET_START, branch_option
 from robin_viewer.section4 import CASES, q_init
 from robin_viewer.shape import SHAPE_NAMES
@@ -58,7 +58,11 @@ def test_labels_and_units(app: RobinApp) -> None:
     assert alpha.step == 0.1 and alpha.value == pytest.approx(math.degrees(app.controller.state.shape_target[5]))
     # the read-only readouts show the start pose in degrees
     assert [h.value for h in c.readouts] == [round(math.degrees(v), 2) for v in q_init()]
-    labels = [i.handle.label for i in (*c.shape_inputs, *c.pose_inputs)] + [c.branch.label, c.mode.label, c.preset.label]
+    labels = [i.handle.label for i in (*c.shape_inputs, *c.pose_inputs)] + [
+        c.branch.label,
+        c.mode.label,
+        c.preset.label,
+    ]
     assert len(labels) == len(set(labels))
 
 
@@ -104,7 +108,9 @@ def test_branch_dropdown_moves_to_that_branch(app: RobinApp) -> None:
     other = (2, 2, 1) if pose.branch != (2, 2, 1) else (1, 1, 1)
     c.branch.value = branch_option(other, True)
     after = app.controller.state
-    np.testing.assert_array_equal(after.joints, app.robin.solve_pose(pose.position, pose.euler_xyz, pose.q1, q_ref=state.q)[other])
+    np.testing.assert_array_equal(
+        after.joints, app.robin.solve_pose(pose.position, pose.euler_xyz, pose.q1, q_ref=state.q)[other]
+    )
     assert c.branch.value == branch_option(other, True)
 
 
@@ -216,7 +222,11 @@ def test_the_command_serves_the_page_until_ctrl_c() -> None:
     env = {**os.environ, "PYTHONUNBUFFERED": "1"}
     proc = subprocess.Popen(
         [sys.executable, "-m", "robin_viewer.cli", "--port", str(port)],
-        cwd=REPO, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+        cwd=REPO,
+        env=env,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
     )
     try:
         url = None

@@ -136,7 +136,10 @@ def run(options: AppOptions) -> None:
     app = RobinApp(options)
     print(f"robin-viewer: open {app.url} (Ctrl-C to stop)", flush=True)
     if options.host not in ("127.0.0.1", "localhost", "::1"):
-        print("robin-viewer: warning: viser has no authentication; anyone who can reach this address controls the view", flush=True)
+        print(
+            "robin-viewer: warning: viser has no authentication; anyone who can reach this address controls the view",
+            flush=True,
+        )
     try:
         while True:
             time.sleep(3600)

@@ -160,7 +160,9 @@ def matching_branch(robin: Robin, q: ArrayLike) -> tuple[Branch, float, tuple[Br
 class Controller:
     """The robot state of one app: requests in, committed states out to listeners."""
 
-    def __init__(self, robin: Robin, q_start: ArrayLike, presets: Mapping[str, Callable[[Robin], np.ndarray]] | None = None) -> None:
+    def __init__(
+        self, robin: Robin, q_start: ArrayLike, presets: Mapping[str, Callable[[Robin], np.ndarray]] | None = None
+    ) -> None:
         q = np.asarray(q_start, dtype=float)
         if q.shape != (7,) or not np.all(np.isfinite(q)):
             raise ValueError(f"q_start must be 7 finite joint angles, got {q_start!r}")
@@ -174,7 +176,9 @@ class Controller:
         self.requests = 0
         qt = _joints(q)
         self._state = self._reloaded(
-            RobotState(qt, Mode.SHAPE, (), PoseTarget((0.0,) * 3, (0.0,) * 3, 0.0, BRANCHES[0]), qt, (), Status(True, "")),
+            RobotState(
+                qt, Mode.SHAPE, (), PoseTarget((0.0,) * 3, (0.0,) * 3, 0.0, BRANCHES[0]), qt, (), Status(True, "")
+            ),
             Mode.SHAPE,
             Status(True, "start pose"),
             source="start",
@@ -264,7 +268,11 @@ class Controller:
                 return False  # a late event from a mode that is no longer shown
             self.requests += 1
             if self._pending is None:
-                base = {Mode.SHAPE: self._state.shape_target, Mode.POSE: self._state.pose_target, Mode.JOINTS: self._state.joint_target}[mode]
+                base = {
+                    Mode.SHAPE: self._state.shape_target,
+                    Mode.POSE: self._state.pose_target,
+                    Mode.JOINTS: self._state.joint_target,
+                }[mode]
                 self._pending = _Pending(mode, merge(base))
             else:
                 self._pending.target = merge(self._pending.target)
@@ -338,15 +346,24 @@ class Controller:
                     sol = self.robin.solve_shape(target, q0)
                 except Unreachable as exc:
                     coordinate = _coordinate_of(exc, [])
-                    return replace(state, status=Status(False, f"preset {name}: {exc}", coordinate), source="preset", changed=())
+                    return replace(
+                        state, status=Status(False, f"preset {name}: {exc}", coordinate), source="preset", changed=()
+                    )
                 err = shape_error(self.robin, sol.q, target)
                 if not sol.converged or not float(err.max()) <= FK_TOLERANCE:
                     name_ = SHAPE_NAMES[int(np.argmax(err))]
-                    return replace(state, status=Status(False, f"preset {name}: {name_} not reached ({sol.message})", name_), source="preset", changed=())
+                    return replace(
+                        state,
+                        status=Status(False, f"preset {name}: {name_} not reached ({sol.message})", name_),
+                        source="preset",
+                        changed=(),
+                    )
                 q = sol.q
                 text += f": {sol.iterations} iterations from Q_init, residual {float(err.max()):.1e}"
             if not np.all(np.isfinite(self.robin.frames(q))):
-                return replace(state, status=Status(False, f"preset {name}: FK not finite"), source="preset", changed=())
+                return replace(
+                    state, status=Status(False, f"preset {name}: FK not finite"), source="preset", changed=()
+                )
             return self._reloaded(replace(state, q=_joints(q)), state.mode, Status(True, text), source="preset")
 
         return self._command(command)
@@ -409,9 +426,15 @@ class Controller:
                 q, iterations, converged = self._continuation(state.q, target, q, iterations)
         except Unreachable as exc:
             coordinate = _coordinate_of(exc, changed)
-            return replace(asked, status=Status(False, f"{coordinate} out of reach: {exc}; holding the last valid pose", coordinate))
+            return replace(
+                asked,
+                status=Status(False, f"{coordinate} out of reach: {exc}; holding the last valid pose", coordinate),
+            )
         except ValueError as exc:
-            return replace(asked, status=Status(False, f"{what}: {exc}; holding the last valid pose", changed[0] if changed else None))
+            return replace(
+                asked,
+                status=Status(False, f"{what}: {exc}; holding the last valid pose", changed[0] if changed else None),
+            )
         finite = bool(np.all(np.isfinite(q)))
         achieved = robin.shape_coordinates(q) if finite else None
         err = shape_error(robin, q, target, achieved) if finite else np.full(6, np.inf)
@@ -423,10 +446,16 @@ class Controller:
             return replace(asked, status=Status(False, text, name, iterations, residual))
         text = f"ok: {iterations} iterations, residual {residual:.1e}"
         return replace(
-            asked, q=_tuple(q), joint_target=_tuple(q), status=Status(True, text, None, iterations, residual), shape_of_q=_tuple(achieved)
+            asked,
+            q=_tuple(q),
+            joint_target=_tuple(q),
+            status=Status(True, text, None, iterations, residual),
+            shape_of_q=_tuple(achieved),
         )
 
-    def _continuation(self, q0: tuple[float, ...], target: tuple[float, ...], q_best: np.ndarray, iterations: int) -> tuple[np.ndarray, int, bool]:
+    def _continuation(
+        self, q0: tuple[float, ...], target: tuple[float, ...], q_best: np.ndarray, iterations: int
+    ) -> tuple[np.ndarray, int, bool]:
         """Walk from the current shape to the target in sub-targets, each solved from the last."""
         robin = self.robin
         start = robin.shape_coordinates(q0)
@@ -452,7 +481,11 @@ class Controller:
         try:
             sols = robin.solve_pose(target.position, target.euler_xyz, target.q1, q_ref=state.q)
         except ValueError as exc:
-            return replace(asked, reachable=(), status=Status(False, f"{what}: {exc}; holding the last valid pose", changed[0] if changed else None))
+            return replace(
+                asked,
+                reachable=(),
+                status=Status(False, f"{what}: {exc}; holding the last valid pose", changed[0] if changed else None),
+            )
         reachable, why = [], dict(sols.reasons)
         for b in BRANCHES:
             q = sols[b]
@@ -471,7 +504,12 @@ class Controller:
             text = f"{what}: branch {label} cannot reach this pose: {reason}; holding the last valid pose"
             return replace(asked, status=Status(False, text, coordinate))
         q = sols[target.branch]
-        return replace(asked, q=_tuple(q), joint_target=_tuple(q), status=Status(True, f"ok: branch {label}, {len(reachable)} of 8 branches reach the pose"))
+        return replace(
+            asked,
+            q=_tuple(q),
+            joint_target=_tuple(q),
+            status=Status(True, f"ok: branch {label}, {len(reachable)} of 8 branches reach the pose"),
+        )
 
     def _solve_joints(self, state: RobotState, target: tuple[float, ...]) -> RobotState:
         robin = self.robin
@@ -494,7 +532,9 @@ class Controller:
         if mode == Mode.POSE:
             status = replace(status, text=status.text + f", branch {' '.join(map(str, branch))}")
             if distance > FK_TOLERANCE:
-                status = replace(status, text=status.text + f" (the nearest; no branch within {distance:.1e} rad of the joints)")
+                status = replace(
+                    status, text=status.text + f" (the nearest; no branch within {distance:.1e} rad of the joints)"
+                )
         return replace(
             state,
             mode=mode,

@@ -100,12 +100,16 @@ class Controls:
         l1, l2, l3, _ = robin.lengths
 
         self.mode = gui.add_dropdown("Mode", tuple(m.value for m in Mode), initial_value=Mode.SHAPE.value)
-        self.preset = gui.add_dropdown("Preset", (PRESET_NONE, PRESET_START, *(c.label for c in CASES)), initial_value=PRESET_NONE)
+        self.preset = gui.add_dropdown(
+            "Preset", (PRESET_NONE, PRESET_START, *(c.label for c in CASES)), initial_value=PRESET_NONE
+        )
         self.status = gui.add_markdown("")
 
         def slider(label: str, key: str, lo: float, hi: float, step: float, scale: float, value: float) -> _Input:
             lo, hi = _grid(lo, hi, step)
-            handle = gui.add_slider(label, min=lo, max=hi, step=step, initial_value=min(hi, max(lo, _snap(value * scale, step))))
+            handle = gui.add_slider(
+                label, min=lo, max=hi, step=step, initial_value=min(hi, max(lo, _snap(value * scale, step)))
+            )
             return _Input(key, handle, scale, step)
 
         shape = state.shape_target
@@ -139,7 +143,8 @@ class Controls:
             ]
         with gui.add_folder("Joint angles [deg]") as self.readout_folder:
             self.readouts = [
-                gui.add_number(f"q{i + 1}", round(math.degrees(state.q[i]), 2), step=0.01, disabled=True) for i in range(7)
+                gui.add_number(f"q{i + 1}", round(math.degrees(state.q[i]), 2), step=0.01, disabled=True)
+                for i in range(7)
             ]
         with gui.add_folder("Readouts"):
             self.coordinates = gui.add_markdown("")
@@ -152,15 +157,23 @@ class Controls:
         )
 
         for inp in self.shape_inputs:
-            inp.handle.on_update(self._input_callback(inp, lambda k, v: controller.request_shape(origin="gui", **{k: v})))
+            inp.handle.on_update(
+                self._input_callback(inp, lambda k, v: controller.request_shape(origin="gui", **{k: v}))
+            )
         for inp in self.pose_inputs:
-            inp.handle.on_update(self._input_callback(inp, lambda k, v: controller.request_pose(origin="gui", **{k: v})))
+            inp.handle.on_update(
+                self._input_callback(inp, lambda k, v: controller.request_pose(origin="gui", **{k: v}))
+            )
         for inp in self.joint_inputs:
-            inp.handle.on_update(self._input_callback(inp, lambda k, v: controller.request_joints(origin="gui", **{k: v})))
+            inp.handle.on_update(
+                self._input_callback(inp, lambda k, v: controller.request_joints(origin="gui", **{k: v}))
+            )
         self.mode.on_update(self._on_mode)
         self.preset.on_update(self._on_preset)
         self.branch.on_update(self._on_branch)
-        self.show_frames.on_update(lambda _: None if self._syncing() else scene.show_frames(self.show_frames.value, controller.state.q))
+        self.show_frames.on_update(
+            lambda _: None if self._syncing() else scene.show_frames(self.show_frames.value, controller.state.q)
+        )
         self.gizmo.on_update(self._on_gizmo)
 
     # -- guards ------------------------------------------------------------------------
@@ -276,7 +289,9 @@ class Controls:
                     self.branch.options = options
                 finally:
                     self._sync.active = False
-            self._write(self.branch, branch_option(state.pose_target.branch, state.pose_target.branch in state.reachable))
+            self._write(
+                self.branch, branch_option(state.pose_target.branch, state.pose_target.branch in state.reachable)
+            )
         else:
             write_back(self.joint_inputs, state.joint_target)
         for handle, v in zip(self.readouts, state.q):
@@ -291,7 +306,11 @@ class Controls:
         else:
             pose = state.pose_target
             position, wxyz = np.array(pose.position), matrix_to_wxyz(euler_xyz_to_matrix(pose.euler_xyz))
-        if self._gizmo_written is not None and np.array_equal(position, self._gizmo_written[0]) and np.array_equal(wxyz, self._gizmo_written[1]):
+        if (
+            self._gizmo_written is not None
+            and np.array_equal(position, self._gizmo_written[0])
+            and np.array_equal(wxyz, self._gizmo_written[1])
+        ):
             return
         self._gizmo_written = (position, wxyz)
         self.gizmo.position = position  # fires no callback (viser)
@@ -314,7 +333,9 @@ class Controls:
             if key != self._last_error:
                 self._last_error = key
                 for client in self.server.get_clients().values():
-                    client.add_notification(f"{s.coordinate or 'Target'}: target not reached", s.text, color="red", auto_close_seconds=6.0)
+                    client.add_notification(
+                        f"{s.coordinate or 'Target'}: target not reached", s.text, color="red", auto_close_seconds=6.0
+                    )
         sc, p = view.shape, view.position
         e = [math.degrees(v) for v in view.euler_xyz]
         branch = f" · branch {' '.join(map(str, state.pose_target.branch))}" if state.mode == Mode.POSE else ""
@@ -324,13 +345,18 @@ class Controls:
             f" · alpha {math.degrees(sc[5]):.2f}°  \n"
             f"**Pose** O7 ({p[0]:.4f}, {p[1]:.4f}, {p[2]:.4f}) m · Euler XYZ ({e[0]:.2f}, {e[1]:.2f}, {e[2]:.2f})°{branch}",
         )
-        parts = " · ".join(f"{link} {1e3 * v:.1f}" for link, v in clearance.per_link.items())
+        parts = " · ".join(f"{link} {_mm(v)}" for link, v in clearance.per_link.items())
         head = f"⚠️ **{', '.join(clearance.inside)} inside the pipe**" if clearance.inside else "**Clearance**"
         text = (
-            f"{head} min {1e3 * clearance.value:.1f} mm ({clearance.link}); probe {1e3 * clearance.probe:.1f} mm"
+            f"{head} min {_mm(clearance.value)} mm ({clearance.link}); probe {_mm(clearance.probe)} mm"
             f" from the surface  \nper link [mm]: {parts}"
         )
         self._set_text(self.clearance, text)
+
+
+def _mm(metres: float) -> str:
+    text = f"{1e3 * metres:.1f}"
+    return "0.0" if text == "-0.0" else text
 
 
 def changed_by_other(changed: dict[str, str], origin: str) -> bool:

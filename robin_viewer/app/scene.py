@@ -104,7 +104,9 @@ class RobotUrdf:
                 frame.position = origin[:3, 3]
                 axis = np.asarray(joint.axis, dtype=float)
                 axis = axis / np.linalg.norm(axis)
-                self._joints.append(_Joint(expected.index(joint.name), frame, tuple(matrix_to_wxyz(origin[:3, :3])), tuple(axis)))
+                self._joints.append(
+                    _Joint(expected.index(joint.name), frame, tuple(matrix_to_wxyz(origin[:3, :3])), tuple(axis))
+                )
         self.mesh_names = [m.name for m in getattr(self.viser_urdf, "_meshes", [])]
         self.missing_meshes = self._missing_meshes()
 
@@ -162,7 +164,13 @@ class RobotScene:
     """Everything in the 3D view; `show` poses it from one committed state."""
 
     def __init__(
-        self, server: viser.ViserServer, robin: Robin, urdf_path: Path, pipe_radius: float, weld_z: float, q_start: tuple[float, ...]
+        self,
+        server: viser.ViserServer,
+        robin: Robin,
+        urdf_path: Path,
+        pipe_radius: float,
+        weld_z: float,
+        q_start: tuple[float, ...],
     ) -> None:
         self.server = server
         self.robin = robin
@@ -173,7 +181,14 @@ class RobotScene:
         pipe = pipe_mesh(pipe_radius, z_min, z_max)
         # see-through, so the parts of the arm behind the pipe stay visible
         self.pipe = scene.add_mesh_simple(
-            "/pipe", pipe.vertices, pipe.faces, color=PIPE_COLOUR, opacity=PIPE_OPACITY, material="toon3", cast_shadow=False, receive_shadow=False
+            "/pipe",
+            pipe.vertices,
+            pipe.faces,
+            color=PIPE_COLOUR,
+            opacity=PIPE_OPACITY,
+            material="toon3",
+            cast_shadow=False,
+            receive_shadow=False,
         )
         weld = weld_mesh(pipe_radius, weld_z)
         self.weld = scene.add_mesh_simple("/weld", weld.vertices, weld.faces, color=WELD_COLOUR, cast_shadow=False)
@@ -195,14 +210,21 @@ class RobotScene:
             # 3 % larger than the link, so it covers the link's own colour
             mesh.apply_transform(trimesh.transformations.scale_matrix(1.03, mesh.centroid))
             self.warnings[link] = scene.add_mesh_simple(
-                f"{node}/clearance_warning", mesh.vertices, mesh.faces, color=WARNING_COLOUR, visible=False, cast_shadow=False
+                f"{node}/clearance_warning",
+                mesh.vertices,
+                mesh.faces,
+                color=WARNING_COLOUR,
+                visible=False,
+                cast_shadow=False,
             )
         self.camera_position, self.camera_look_at = self.camera_start(q_start, pipe_radius, weld_z)
         server.initial_camera.position = self.camera_position
         server.initial_camera.look_at = self.camera_look_at
         server.initial_camera.up = (0.0, 0.0, 1.0)
 
-    def camera_start(self, q: tuple[float, ...], pipe_radius: float, weld_z: float) -> tuple[tuple[float, ...], tuple[float, ...]]:
+    def camera_start(
+        self, q: tuple[float, ...], pipe_radius: float, weld_z: float
+    ) -> tuple[tuple[float, ...], tuple[float, ...]]:
         """A camera that sees the arm at q, the carriage ring and the weld ring.
 
         It looks at the middle of those points from outside the pipe, on the side the arm is
@@ -220,7 +242,9 @@ class RobotScene:
         azimuth = math.atan2(mean[1], mean[0]) - 0.35  # a little to the side, to see the arm's depth
         elevation = math.radians(25.0)
         distance = 1.6 * radius / math.sin(math.radians(75.0) / 2)
-        direction = np.array([math.cos(azimuth) * math.cos(elevation), math.sin(azimuth) * math.cos(elevation), math.sin(elevation)])
+        direction = np.array(
+            [math.cos(azimuth) * math.cos(elevation), math.sin(azimuth) * math.cos(elevation), math.sin(elevation)]
+        )
         return tuple((look + distance * direction).tolist()), tuple(look.tolist())
 
     def show_frames(self, visible: bool, q: tuple[float, ...]) -> None:
@@ -235,7 +259,9 @@ class RobotScene:
             handle.position = t[:3, 3]
             handle.wxyz = matrix_to_wxyz(t[:3, :3])
 
-    def show(self, q: tuple[float, ...], target_position: tuple[float, ...], target_ok: bool, clearance: Clearance) -> None:
+    def show(
+        self, q: tuple[float, ...], target_position: tuple[float, ...], target_ok: bool, clearance: Clearance
+    ) -> None:
         """Pose the robot at q (finite, FK-confirmed by the controller) and the marker at the target."""
         self.robot.pose(q)
         if target_position != self._target_shown:
