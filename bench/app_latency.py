@@ -1,9 +1,11 @@
 """Latency of the teleoperation app (issue 3 targets).
 
 1. Server side: one slider event, handled end to end (GUI value -> solve_shape -> FK check
-   -> scene and GUI update), as a browser event runs it: `handle.value = v` runs the
-   handle's on_update in the calling thread. Target: p99 <= 2 ms. Baselines measured in the
-   same process: `Robin.solve_shape` alone, and ViserUrdf.update_cfg (the stock scene update).
+   -> scene, GUI inputs and gizmo), as a browser event runs it: `handle.value = v` runs the
+   handle's on_update in the calling thread. Target: p99 <= 2 ms. The joint readouts, status
+   line and markdown are refreshed by another thread at most 30 times a second; their cost
+   per refresh is its own row. Baselines measured in the same process: `Robin.solve_shape`
+   alone, and ViserUrdf.update_cfg (the stock scene update).
 2. Browser: an input in headless Chromium (Playwright) until the server has the new joints
    on screen. Target: p95 <= 30 ms on localhost. Measured from the input event in the page
    (its timestamp, same machine clock) and, for comparison, from the Playwright call, which
@@ -114,14 +116,22 @@ def server_side(events: int) -> None:
             t0 = time.perf_counter()
             app.scene.robot.pose(q)
             fast.append((time.perf_counter() - t0) * 1e3)
+        refresh = []
+        view = app.controls._latest_view
+        for _ in range(200):
+            t0 = time.perf_counter()
+            app.controls._write_readouts(view)
+            refresh.append((time.perf_counter() - t0) * 1e3)
         rows = [
             ("solve_shape alone (baseline)", percentiles(solve_only)),
             ("one slider event, end to end", percentiles(handled)),
             ("ViserUrdf.update_cfg (stock scene update)", percentiles(stock)),
             ("RobotUrdf.pose (the app's scene update)", percentiles(fast)),
+            ("readout refresh (other thread, <= 30 Hz)", percentiles(refresh)),
         ]
         table("Server side: one slider event (target p99 <= 2 ms)", rows, baseline="solve_shape alone (baseline)")
         p99 = percentiles(handled)["p99"]
+        app.close()
         print(
             f"\nend-to-end p99 {p99:.3f} ms: {'meets' if p99 <= 2.0 else 'MISSES'} the 2 ms target"
             f"; {app.controller.solves} solves for {app.controller.requests} requests, {len(bad)} targets not reached"

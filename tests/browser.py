@@ -73,6 +73,7 @@ class LiveApp:
         return f"http://127.0.0.1:{self.server.get_port()}/"
 
     def stop(self) -> None:
+        self.app.close()
         self.server.stop()
 
 

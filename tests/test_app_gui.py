@@ -35,6 +35,7 @@ def app():
     server = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
     a = RobinApp(AppOptions(port=0), server)
     yield a
+    a.close()
     server.stop()
 
 
@@ -75,6 +76,7 @@ def test_a_slider_change_is_one_solve_from_the_previous_joints(app: RobinApp) ->
     target[3] = 0.45
     np.testing.assert_array_equal(state.joints, app.robin.solve_shape(target, before.q).q)
     assert app.controller.solves == solves + 1  # the write-back of readouts triggered nothing
+    assert app.settle()  # the readouts are refreshed off the solve path
     assert [h.value for h in app.controls.readouts] == [round(math.degrees(v), 2) for v in state.q]
     # the scene's joint frames carry the new joints: link 3's rotation about its axis is q3
     assert app.commits.version == state.version
@@ -164,6 +166,7 @@ def test_an_unreachable_slider_value_holds_the_pose_and_the_scene(app: RobinApp)
     _shape(app, "r5").value = 0.79
     state = app.controller.state
     assert state.q == before.q and not state.status.ok and state.status.coordinate == "r5"
+    assert app.settle()
     assert "r5" in app.controls.status.content and "holding the last valid pose" in app.controls.status.content
     np.testing.assert_array_equal(_scene_quaternions(app), quats)
     assert app.scene.target.color == (230, 40, 40)
@@ -179,6 +182,7 @@ def test_a_link_in_the_pipe_is_shown_in_the_warning_colour(app: RobinApp) -> Non
         next(i.handle for i in app.controls.joint_inputs if i.key == name).value = deg
     assert set(app.clearance.inside) == {"link5", "link7"}
     assert {k for k, h in app.scene.warnings.items() if h.visible} == {"link5", "link7"}
+    assert app.settle()
     assert "inside the pipe" in app.controls.clearance.content
     app.controls.preset.value = PRESET_START
     assert not any(h.visible for h in app.scene.warnings.values())
@@ -199,6 +203,7 @@ def test_other_lengths_regenerate_the_urdf_and_load_every_mesh() -> None:
         a = RobinApp(AppOptions(port=0, lengths=(0.45, 0.3, 0.25, 0.3), pipe_radius=0.4), server)
         assert a.urdf_path != committed_urdf_path() and a.scene.robot.missing_meshes == []
         assert a.controls.shape_inputs[3].handle.max == pytest.approx(math.hypot(0.45, 0.3), abs=1e-3)
+        a.close()
     finally:
         server.stop()
 

@@ -77,6 +77,7 @@ class RobinApp:
         self.clearance: Clearance | None = None
         self.controller.subscribe(self._show)
         self._show(self.controller.state)
+        self.controls.settle()
 
     def _body_radii(self) -> dict[str, float]:
         """Tube radius of the body links; 0 for the probe link, whose tip touches the pipe by design."""
@@ -126,7 +127,13 @@ class RobinApp:
         with self.commits.cond:
             return self.commits.cond.wait_for(lambda: self.commits.version >= version, timeout)
 
-    def stop(self) -> None:
+    def settle(self, timeout: float = 5.0) -> bool:
+        """Block until nothing is pending and the GUI readouts show the latest state."""
+        return self.controller.wait_idle(timeout) and self.controls.settle(timeout)
+
+    def close(self) -> None:
+        """Stop the app's threads, and its server if it made it (call before stopping a given server)."""
+        self.controls.close()
         if self._owns_server:
             self.server.stop()
 
@@ -146,4 +153,4 @@ def run(options: AppOptions) -> None:
     except KeyboardInterrupt:
         pass
     finally:
-        app.server.stop()
+        app.close()

@@ -18,6 +18,8 @@ from __future__ import annotations
 
 import math
 import threading
+import time
+import traceback
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -35,7 +37,8 @@ from robin_viewer.section4 import CASES, q_init
 PRESET_NONE = "(pick a preset)"
 PRESET_START = "Start pose: Q_init (section 4, q7 = 0)"
 MM, DECI_DEG = 0.001, 0.1
-RELOADS = ("start", "mode", "preset")  # states whose every target was loaded from the joints
+RELOADS = ("start", "mode", "preset")
+READOUT_RATE = 30.0  # Hz: joint readouts, status line and markdown refreshes at most  # states whose every target was loaded from the joints
 
 
 def branch_option(branch: Branch, reachable: bool) -> str:
@@ -93,6 +96,11 @@ class Controls:
         self._gizmo_written: tuple[np.ndarray, np.ndarray] | None = None
         self._shown_mode: Mode | None = None
         self._last_error: str | None = None
+        self._view_cond = threading.Condition()
+        self._latest_view: StateView | None = None
+        self._shown_view: StateView | None = None
+        self._closed = False
+        self._refresher = threading.Thread(target=self._refresh_loop, name="robin-viewer-readouts", daemon=True)
         self._branch_options: tuple[str, ...] = ()
         gui = server.gui
         deg = math.degrees(1.0)
@@ -175,6 +183,7 @@ class Controls:
             lambda _: None if self._syncing() else scene.show_frames(self.show_frames.value, controller.state.q)
         )
         self.gizmo.on_update(self._on_gizmo)
+        self._refresher.start()
 
     # -- guards ------------------------------------------------------------------------
     def _syncing(self) -> bool:
@@ -294,11 +303,12 @@ class Controls:
             )
         else:
             write_back(self.joint_inputs, state.joint_target)
-        for handle, v in zip(self.readouts, state.q):
-            self._write(handle, round(math.degrees(v), 2))
         if state.mode != Mode.JOINTS and (reload or changed_by_other(changed, "gizmo")):
             self._write_gizmo(state)
-        self._show_text(view)
+        self._notify(state)
+        with self._view_cond:
+            self._latest_view = view
+            self._view_cond.notify_all()
 
     def _write_gizmo(self, state: RobotState) -> None:
         if state.mode == Mode.SHAPE:
@@ -320,22 +330,66 @@ class Controls:
         if handle.content != text:
             handle.content = text
 
-    def _show_text(self, view: StateView) -> None:
+    def _notify(self, state: RobotState) -> None:
+        """A notification to every tab when a target fails (once per coordinate and reason)."""
+        s = state.status
+        if s.ok:
+            self._last_error = None
+            return
+        key = f"{s.coordinate}:{s.text.split(':', 1)[0]}"
+        if key != self._last_error:
+            self._last_error = key
+            for client in self.server.get_clients().values():
+                client.add_notification(
+                    f"{s.coordinate or 'Target'}: target not reached", s.text, color="red", auto_close_seconds=6.0
+                )
+
+    # -- readouts, refreshed off the solve path ----------------------------------------
+    def _refresh_loop(self) -> None:
+        """Write the latest state's readouts, at most READOUT_RATE times a second.
+
+        Joint readouts, status and the markdown take ~0.3 ms; done in the committing thread
+        they would add that to every slider event, for a page that draws at most 60 frames
+        a second anyway. The latest state wins; intermediate ones are skipped.
+        """
+        while True:
+            with self._view_cond:
+                self._view_cond.wait_for(lambda: self._closed or self._latest_view is not self._shown_view)
+                if self._closed:
+                    return
+                view = self._latest_view
+            try:
+                assert view is not None
+                self._write_readouts(view)
+            except Exception:  # noqa: BLE001 (a failed refresh must not end the refresher; the next state retries)
+                traceback.print_exc()
+            with self._view_cond:
+                self._shown_view = view
+                self._view_cond.notify_all()
+            time.sleep(1.0 / READOUT_RATE)
+
+    def settle(self, timeout: float = 5.0) -> bool:
+        """Block until the readouts show the latest committed state."""
+        with self._view_cond:
+            return self._view_cond.wait_for(lambda: self._closed or self._shown_view is self._latest_view, timeout)
+
+    def close(self) -> None:
+        """Stop the readout refresher (before the server stops)."""
+        with self._view_cond:
+            self._closed = True
+            self._view_cond.notify_all()
+        self._refresher.join(timeout=5.0)
+
+    def _write_readouts(self, view: StateView) -> None:
         state, clearance = view.state, view.clearance
+        for handle, v in zip(self.readouts, state.q):
+            handle.value = round(math.degrees(v), 2)  # read-only: no callbacks
         s = state.status
         timing = f" · {s.solve_ms:.2f} ms" if s.solve_ms is not None else ""
         if s.ok:
             self._set_text(self.status, f"**{state.mode.value}** · {s.text}{timing}")
-            self._last_error = None
         else:
             self._set_text(self.status, f"**{state.mode.value}** · ⚠️ **{s.coordinate or 'target'}**: {s.text}{timing}")
-            key = f"{s.coordinate}:{s.text.split(':', 1)[0]}"
-            if key != self._last_error:
-                self._last_error = key
-                for client in self.server.get_clients().values():
-                    client.add_notification(
-                        f"{s.coordinate or 'Target'}: target not reached", s.text, color="red", auto_close_seconds=6.0
-                    )
         sc, p = view.shape, view.position
         e = [math.degrees(v) for v in view.euler_xyz]
         branch = f" · branch {' '.join(map(str, state.pose_target.branch))}" if state.mode == Mode.POSE else ""
