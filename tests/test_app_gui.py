@@ -222,7 +222,8 @@ def _free_port() -> int:
         return s.getsockname()[1]
 
 
-def test_the_command_serves_the_page_until_ctrl_c() -> None:
+@pytest.mark.parametrize("stop", [signal.SIGINT, signal.SIGTERM], ids=["ctrl-c", "kill"])
+def test_the_command_serves_the_page_until_stopped(stop: int) -> None:
     port = _free_port()
     env = {**os.environ, "PYTHONUNBUFFERED": "1"}
     proc = subprocess.Popen(
@@ -243,8 +244,9 @@ def test_the_command_serves_the_page_until_ctrl_c() -> None:
         assert url == f"http://127.0.0.1:{port}/"
         with urllib.request.urlopen(url, timeout=10) as response:
             assert response.status == 200
-        proc.send_signal(signal.SIGINT)
+        proc.send_signal(stop)
         assert proc.wait(timeout=20) == 0
+        assert "Server stopped" in proc.stdout.read()
     finally:
         if proc.poll() is None:
             proc.kill()

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import signal
 import threading
 import time
 from dataclasses import dataclass, field
@@ -65,6 +66,15 @@ class RobinApp:
         self.urdf_path = robot_files(self.robin)
         self.server = server if server is not None else viser.ViserServer(host=options.host, port=options.port)
         self._owns_server = server is None
+        try:
+            self._build()
+        except BaseException:
+            if self._owns_server:  # a half-built app must not keep its port
+                self.server.stop()
+            raise
+
+    def _build(self) -> None:
+        options = self.options
         self.controller = Controller(self.robin, q_init())
         self.scene = RobotScene(
             self.server, self.robin, self.urdf_path, options.pipe_radius, options.weld_z, self.controller.state.q
@@ -138,9 +148,16 @@ class RobinApp:
             self.server.stop()
 
 
+def _interrupt(signum: int, frame: object) -> None:
+    raise KeyboardInterrupt
+
+
 def run(options: AppOptions) -> None:
     """Start the app, print its URL and serve until Ctrl-C."""
     app = RobinApp(options)
+    if threading.current_thread() is threading.main_thread():
+        # `kill` (SIGTERM) stops it as cleanly as Ctrl-C
+        signal.signal(signal.SIGTERM, _interrupt)
     print(f"robin-viewer: open {app.url} (Ctrl-C to stop)", flush=True)
     if options.host not in ("127.0.0.1", "localhost", "::1"):
         print(

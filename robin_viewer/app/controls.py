@@ -55,7 +55,8 @@ def parse_branch(option: str) -> Branch:
 
 def _grid(lo: float, hi: float, step: float) -> tuple[float, float]:
     """The step multiples inside [lo, hi] (slider ends on the step grid)."""
-    return math.ceil(lo / step - 1e-9) * step, math.floor(hi / step + 1e-9) * step
+    # rounded: float noise such as 0.6100000000000001 would make viser show more digits
+    return round(math.ceil(lo / step - 1e-9) * step, 10), round(math.floor(hi / step + 1e-9) * step, 10)
 
 
 def _snap(value: float, step: float) -> float:
@@ -104,7 +105,7 @@ class Controls:
         self._branch_options: tuple[str, ...] = ()
         gui = server.gui
         deg = math.degrees(1.0)
-        reach = math.ceil(robin.reach * 10) / 10
+        reach = round(math.ceil(robin.reach * 10) / 10, 10)
         l1, l2, l3, _ = robin.lengths
 
         self.mode = gui.add_dropdown("Mode", tuple(m.value for m in Mode), initial_value=Mode.SHAPE.value)
