@@ -117,10 +117,14 @@ def server_side(events: int) -> None:
             app.scene.robot.pose(q)
             fast.append((time.perf_counter() - t0) * 1e3)
         refresh = []
-        view = app.controls._latest_view
-        for _ in range(200):
+        app.settle()
+        views = [app.controls._latest_view]
+        handles["r3"].value = round(handles["r3"].value + 0.01, 3)
+        app.settle()
+        views.append(app.controls._latest_view)  # two states, so that every refresh writes new values
+        for k in range(200):
             t0 = time.perf_counter()
-            app.controls._write_readouts(view)
+            app.controls._write_readouts(views[k % 2])
             refresh.append((time.perf_counter() - t0) * 1e3)
         rows = [
             ("solve_shape alone (baseline)", percentiles(solve_only)),
