@@ -13,13 +13,13 @@ from __future__ import annotations
 import argparse
 import math
 import statistics
-import time
 from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
+from common import REPO, Timed, fmt_sci, fmt_us, machine, markdown_table, replace_section, time_each, versions
 
-from robin_viewer import Robin
+from robin_viewer import BRANCHES, Robin
 from robin_viewer.geometry import matrix_to_euler_xyz, wrap_angle
 from robin_viewer.section4 import CASES, q_init
 from robin_viewer.shape import q2_from_r3
@@ -65,34 +65,10 @@ def algorithm3_as_printed(
     return AsPrinted(q, k, float(np.max(np.abs(r))), bool(r @ r < e_max))
 
 
-@dataclass(frozen=True)
-class Row:
-    name: str
-    median_us: float
-    p95_us: float
-    iterations: str = ""
-    residual: str = ""
-
-
-def time_calls(calls: list[Callable[[], object]], repeat: int) -> list[float]:
-    """Wall time of each call in µs; each call run `repeat` times, the fastest kept (least noise)."""
-    out = []
-    for call in calls:
-        best = math.inf
-        for _ in range(repeat):
-            t0 = time.perf_counter_ns()
-            call()
-            best = min(best, time.perf_counter_ns() - t0)
-        out.append(best / 1e3)
-    return out
-
-
-def row(name: str, times: list[float], iterations: list[int] | None = None, residuals: list[float] | None = None) -> Row:
-    times = sorted(times)
-    p95 = times[min(len(times) - 1, int(0.95 * len(times)))]
+def row(name: str, timed: Timed, iterations: list[int] | None = None, residuals: list[float] | None = None) -> list[str]:
     its = f"{statistics.mean(iterations):.2f} (max {max(iterations)})" if iterations else ""
-    res = f"{max(residuals):.1e}" if residuals else ""
-    return Row(name, statistics.median(times), p95, its, res)
+    res = fmt_sci(max(residuals)) if residuals else ""
+    return [name, fmt_us(timed.median), fmt_us(timed.p95), its, res]
 
 
 def warm_session(robin: Robin, steps: int, seed: int = 1) -> list[tuple[np.ndarray, np.ndarray]]:
@@ -125,16 +101,17 @@ METHODS: dict[str, Callable[[Robin, np.ndarray, np.ndarray], object]] = {
 }
 
 
-def shape_rows(robin: Robin, label: str, problems: list[tuple[np.ndarray, np.ndarray]], repeat: int) -> list[Row]:
-    rows = []
+def shape_rows(
+    robin: Robin, label: str, problems: list[tuple[np.ndarray, np.ndarray]], repeat: int
+) -> tuple[list[list[str]], dict[str, float]]:
+    rows, medians = [], {}
     for method, solve in METHODS.items():
-        results = [solve(robin, t, q) for t, q in problems]
-        assert all(r.converged for r in results), f"{method} failed on a {label} target"
-        times = time_calls([lambda t=t, q=q: solve(robin, t, q) for t, q in problems], repeat)
-        rows.append(
-            row(f"solve_shape {label}: {method}", times, [r.iterations for r in results], [r.residual for r in results])
-        )
-    return rows
+        timed = time_each(lambda t, q, solve=solve: solve(robin, t, q), problems, repeat=repeat)
+        assert all(r.converged for r in timed.results), f"{method} failed on a {label} target"
+        name = f"solve_shape {label}: {method}"
+        rows.append(row(name, timed, [r.iterations for r in timed.results], [r.residual for r in timed.results]))
+        medians[method] = timed.median
+    return rows, medians
 
 
 def main() -> None:
@@ -142,32 +119,44 @@ def main() -> None:
     parser.add_argument("--repeat", type=int, default=5, help="runs of each call; the fastest is kept")
     parser.add_argument("--warm-steps", type=int, default=300)
     parser.add_argument("--poses", type=int, default=300)
+    parser.add_argument("--write-readme", action="store_true", help="put the table into README.md")
     args = parser.parse_args()
     robin = Robin()
     rng = np.random.default_rng(0)
 
     qs = rng.uniform(-math.pi, math.pi, (args.poses, 7))
     poses = [(t[:3, 3], matrix_to_euler_xyz(t[:3, :3]), q[0]) for q, t in zip(qs, robin.forward_batch(qs))]
+    one_branch = [(*p, None, (BRANCHES[n % 8],)) for n, p in enumerate(poses)]
     rows = [
-        row("forward (eq. 3)", time_calls([lambda q=q: robin.forward(q) for q in qs], args.repeat)),
-        row("solve_pose, all 8 branches", time_calls([lambda p=p: robin.solve_pose(*p) for p in poses], args.repeat)),
+        row("forward (eq. 3)", time_each(robin.forward, [(q,) for q in qs], repeat=args.repeat)),
+        row("solve_pose, all 8 branches", time_each(robin.solve_pose, poses, repeat=args.repeat)),
+        row("solve_pose, one branch", time_each(robin.solve_pose, one_branch, repeat=args.repeat)),
     ]
-    warm = warm_session(robin, args.warm_steps)
-    cold = [(np.array(c.target), q_init()) for c in CASES]
-    rows += shape_rows(robin, "warm", warm, args.repeat)
-    rows += shape_rows(robin, "cold", cold, args.repeat)
-
-    print("| call | median µs | p95 µs | iterations | max residual |")
-    print("|---|---:|---:|---|---|")
-    for r in rows:
-        print(f"| {r.name} | {r.median_us:.1f} | {r.p95_us:.1f} | {r.iterations} | {r.residual} |")
-    by_name = {r.name: r for r in rows}
-    print("\nRatios (method's median time / the project's, same process):")
-    for label in ("warm", "cold"):
-        ours = by_name[f"solve_shape {label}: project"].median_us
-        for method in list(METHODS)[1:]:
-            theirs = by_name[f"solve_shape {label}: {method}"].median_us
-            print(f"- {label}, {method}: {theirs / ours:.2f}x")
+    warm_rows, warm = shape_rows(robin, "warm", warm_session(robin, args.warm_steps), args.repeat)
+    cold_rows, cold = shape_rows(robin, "cold", [(np.array(c.target), q_init()) for c in CASES], args.repeat)
+    table = markdown_table(["call", "median µs", "p95 µs", "iterations (mean, max)", "max residual"], rows + warm_rows + cold_rows)
+    ratios = [
+        f"- {label}, {method}: {medians[method] / medians['project']:.2f}x"
+        for label, medians in (("warm", warm), ("cold", cold))
+        for method in list(METHODS)[1:]
+    ]
+    text = "\n".join(
+        [
+            "`python bench/kinematics.py` (per call; each call run "
+            f"{args.repeat} times, the fastest kept). Warm: {args.warm_steps} slider steps (1 mm or 0.1 deg) of a "
+            "teleoperation session, each from the previous solution. Cold: the nine section-4 targets from Q_init.",
+            "",
+            table,
+            "",
+            "Time of each method over the project's `solve_shape` (medians, same process):",
+            *ratios,
+            "",
+            f"Machine: {machine()}. {versions(['numpy', 'pin'])}.",
+        ]
+    )
+    print(text)
+    if args.write_readme:
+        replace_section(REPO / "README.md", "kinematics", text)
 
 
 if __name__ == "__main__":
