@@ -11,9 +11,11 @@ FloatArray = NDArray[np.float64]
 
 
 def wrap_angle(angle: ArrayLike) -> FloatArray | float:
-    """Wrap angles to (-pi, pi]."""
+    """Wrap angles to (-pi, pi]; angles already there come back bit for bit."""
+    if isinstance(angle, float):  # the solvers' scalar path: no numpy call
+        return angle if -math.pi < angle <= math.pi else math.pi - (math.pi - angle) % (2.0 * math.pi)
     a = np.asarray(angle, dtype=float)
-    wrapped = np.pi - np.mod(np.pi - a, 2.0 * np.pi)
+    wrapped = np.where((a > -np.pi) & (a <= np.pi), a, np.pi - np.mod(np.pi - a, 2.0 * np.pi))
     return float(wrapped) if wrapped.ndim == 0 else wrapped
 
 

@@ -14,7 +14,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import ArrayLike
 
-from robin_viewer.geometry import FloatArray, euler_xyz_to_matrix, euler_xyz_to_rows
+from robin_viewer.geometry import FloatArray, euler_xyz_to_matrix, euler_xyz_to_rows, wrap_angle
 
 if TYPE_CHECKING:
     from robin_viewer.model import Robin
@@ -168,7 +168,7 @@ def solve_pose(
             q7 = math.atan2(-s5 * a + c5 * b, c6 * (c5 * a + s5 * b) - s6 * c)
             rows[(i, j, k)] = [q1, q2, q3, q4, q5, math.atan2(s6, c6), q7]
     q_all = np.array([rows[b] for b in branches])
-    q_all = np.pi - np.mod(np.pi - q_all, 2.0 * np.pi)  # wrap to (-pi, pi]
+    q_all = wrap_angle(q_all)
     solutions: dict[Branch, FloatArray | None] = dict(zip(branches, q_all))
     reasons: dict[Branch, str] = {}
     if robin.limits is not None:
@@ -250,7 +250,7 @@ def solve_pose_batch(
 
     q1b = np.broadcast_to(q1[:, None], q2.shape)
     q = np.stack([q1b, q2, np.arctan2(s3, c3), np.arctan2(s4, c4), q5, np.arctan2(s6, c6), q7], axis=2)
-    q = np.pi - np.mod(np.pi - q, 2.0 * np.pi)
+    q = wrap_angle(q)
     valid = np.broadcast_to(reachable, q2.shape).copy()
     if robin.limits is not None:
         lo, hi = np.array(robin.limits).T

@@ -28,7 +28,7 @@ from pathlib import Path
 import numpy as np
 
 from robin_viewer import section4
-from robin_viewer.geometry import FloatArray
+from robin_viewer.geometry import FloatArray, wrap_angle
 from robin_viewer.model import Robin, Unreachable
 from robin_viewer.shape import shape_coordinates_batch
 from robin_viewer.waypoints import Waypoint, save_waypoints, waypoint_format, waypoints_from_q
@@ -288,7 +288,7 @@ def solve_scan(
     error = np.full(n, np.nan)
     if solved.any():
         diff = shape_coordinates_batch(robin, q[solved]) - targets[solved]
-        diff[:, 5] = _wrap(diff[:, 5])
+        diff[:, 5] = wrap_angle(diff[:, 5])
         error[solved] = np.max(np.abs(diff), axis=1)
     for i in np.flatnonzero(solved & ~(error <= VERIFY_TOLERANCE)):
         status[i] = ("verification", f"FK misses the target by {error[i]:.3g} (tolerance {VERIFY_TOLERANCE:g})")
@@ -313,10 +313,6 @@ def solve_scan(
     )
 
 
-def _wrap(a: np.ndarray) -> np.ndarray:
-    return np.pi - np.mod(np.pi - a, 2.0 * np.pi)
-
-
 def continuity(
     q: np.ndarray, reached: np.ndarray, row: np.ndarray, max_step: float
 ) -> tuple[np.ndarray, list[tuple[int, str, str]]]:
@@ -328,7 +324,7 @@ def continuity(
     if n < 2:
         return step, problems
     pair = reached[1:] & reached[:-1]
-    dq = np.abs(_wrap(q[1:] - q[:-1]))
+    dq = np.abs(wrap_angle(q[1:] - q[:-1]))
     step[1:] = np.where(pair, np.max(np.where(pair[:, None], dq, 0.0), axis=1), np.nan)
     sign = {label: fn(q[:, j]) >= 0 for label, j, fn in BRANCH_SIGNS}
     for k in np.flatnonzero(pair):

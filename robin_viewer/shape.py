@@ -23,6 +23,7 @@ _EMBED = np.eye(7)[:, _FREE]  # Q_13456 step -> 7-joint step
 _NEWTON_ROWS = [0, 1, 2, 4, 5]  # X_12356: x, y, z, r5, alpha
 MAX_STEP = 2.0  # rad: a longer Newton step is scaled down (far from the solution it is not to be trusted)
 DAMPING = 1e-3  # damped least squares where the Jacobian is (near) singular
+SLACK = 1e-12  # m: a target on the boundary of the workspace, up to rounding, is inside it
 
 
 @dataclass(frozen=True)
@@ -140,13 +141,9 @@ def _finite_difference_jacobian(newton: _NewtonModel, q: FloatArray, f0: list[fl
         qh = q.copy()
         qh[joint] += step
         df = [fh - f for fh, f in zip(newton.values(qh), f0)]
-        df[4] = _wrap(df[4])
+        df[4] = wrap_angle(df[4])
         g[:, col] = df
     return g / step
-
-
-def _wrap(angle: float) -> float:
-    return math.pi - (math.pi - angle) % (2.0 * math.pi)
 
 
 def q2_from_r3(robin: Robin, r3: float, q2_init: float) -> float:
@@ -171,9 +168,9 @@ def check_shape_target(robin: Robin, target: ArrayLike) -> list[float]:
     l1, l2, l3, l4 = robin.lengths
     r3, r5 = x[3], x[4]
     lo, hi = robin.r3_range
-    if not lo - 1e-12 <= r3 <= hi + 1e-12:
+    if not lo - SLACK <= r3 <= hi + SLACK:
         raise Unreachable("r3", f"r3 = {r3:.4f} m is outside the reachable range [{lo:.4f}, {hi:.4f}] m (eq. 15)")
-    if not max(0.0, r3 - l3) <= r5 <= r3 + l3:
+    if not max(0.0, r3 - l3) - SLACK <= r5 <= r3 + l3 + SLACK:
         raise Unreachable(
             "r5",
             f"r5 = {r5:.4f} m: O5 is L3 = {l3} m from O3, so with r3 = {r3:.4f} m it must lie in "
@@ -182,16 +179,16 @@ def check_shape_target(robin: Robin, target: ArrayLike) -> list[float]:
     r7 = math.hypot(x[0], x[1])
     if r7 < 1e-9:
         raise Unreachable("position", "position on the pipe axis (x = y = 0): alpha is undefined there (eq. 17)")
-    if abs(r7 - r5) > l4:
+    if abs(r7 - r5) > l4 + SLACK:
         raise Unreachable(
             "r5",
             f"r5 = {r5:.4f} m: the probe is {r7:.4f} m from the axis and L4 = {l4} m from O5, "
             f"so r5 must lie in [{max(0.0, r7 - l4):.4f}, {r7 + l4:.4f}] m",
         )
-    # O3 lies on the circle of radius r3 at height L2 C2 (either sign of C2)
-    z3 = l2 * math.sqrt(max(0.0, l1 * l1 + l2 * l2 - r3 * r3)) / l2
+    # O3 lies on the circle of radius r3 at height L2 C2 = +-sqrt(L1^2 + L2^2 - r3^2), eq. (15)
+    z3 = math.sqrt(max(0.0, l1 * l1 + l2 * l2 - r3 * r3))
     gap = min(math.hypot(r7 - r3, x[2] - z3), math.hypot(r7 - r3, x[2] + z3))
-    if gap > l3 + l4:
+    if gap > l3 + l4 + SLACK:
         raise Unreachable(
             "position",
             f"position ({x[0]:.4f}, {x[1]:.4f}, {x[2]:.4f}) m is {gap:.4f} m from the elbow O3, "
@@ -230,7 +227,7 @@ def solve_shape(
 
     def residual_of(values: list[float]) -> list[float]:
         r = [g - v for g, v in zip(goal, values)]
-        r[4] = _wrap(r[4])  # ERRATA 8
+        r[4] = wrap_angle(r[4])  # ERRATA 8
         return r
 
     def done(r: list[float]) -> bool:
@@ -276,7 +273,7 @@ def solve_shape(
         )
     elif robin.limits is not None and (violation := robin.limit_violation(q)) is not None:
         converged, message = False, violation
-    return ShapeSolution(np.pi - np.mod(np.pi - q, 2.0 * np.pi), iterations, residual, converged, message)
+    return ShapeSolution(wrap_angle(q), iterations, residual, converged, message)
 
 
 def _newton_step(g: FloatArray, r: list[float]) -> FloatArray:

@@ -35,7 +35,7 @@ from typing import Any, Literal
 import numpy as np
 from numpy.typing import ArrayLike
 
-from robin_viewer.geometry import FloatArray, euler_xyz_to_matrix, matrix_to_euler_xyz
+from robin_viewer.geometry import FloatArray, euler_xyz_to_matrix, matrix_to_euler_xyz, wrap_angle
 from robin_viewer.model import Robin, joint_batch, joint_vector
 from robin_viewer.pose import Branch, branch_of
 from robin_viewer.shape import shape_coordinates_batch
@@ -164,10 +164,6 @@ def _pose_targets(robin: Robin, q: FloatArray) -> list[PoseTarget]:
     ]
 
 
-def _wrap(a: FloatArray) -> FloatArray:
-    return np.pi - np.mod(np.pi - a, 2.0 * np.pi)
-
-
 def target_mismatches(robin: Robin, waypoints: Sequence[Waypoint]) -> list[tuple[int, str]]:
     """(index, why) for each waypoint whose q does not reproduce its targets within TARGET_TOLERANCE."""
     if not waypoints:
@@ -176,13 +172,13 @@ def target_mismatches(robin: Robin, waypoints: Sequence[Waypoint]) -> list[tuple
     stored = np.array([w.shape_target for w in waypoints])
     computed = shape_coordinates_batch(robin, q)
     diff = computed - stored
-    diff[:, 5] = _wrap(diff[:, 5])
+    diff[:, 5] = wrap_angle(diff[:, 5])
     t = robin.forward_batch(q)
     pos = np.array([w.pose_target.position for w in waypoints])
     rot = euler_xyz_to_matrix(np.array([w.pose_target.euler_xyz for w in waypoints]))
     pos_err = np.max(np.abs(t[:, :3, 3] - pos), axis=1)
     rot_err = _rotation_errors(t[:, :3, :3], rot)
-    q1_err = np.abs(_wrap(q[:, 0] - np.array([w.pose_target.q1 for w in waypoints])))
+    q1_err = np.abs(wrap_angle(q[:, 0] - np.array([w.pose_target.q1 for w in waypoints])))
     out = []
     for i, w in enumerate(waypoints):
         why = []
@@ -225,7 +221,7 @@ def interpolate(q_a: ArrayLike, q_b: ArrayLike, s: float) -> FloatArray:
     a, b = joint_batch(np.stack([np.asarray(q_a, dtype=float), np.asarray(q_b, dtype=float)]))
     if not 0.0 <= s <= 1.0:
         raise ValueError(f"interpolation fraction s must lie in [0, 1], got {s}")
-    return _wrap(a + s * _wrap(b - a))
+    return wrap_angle(a + s * wrap_angle(b - a))
 
 
 def ease(t: float) -> float:
@@ -239,7 +235,7 @@ def travel_time(q_a: ArrayLike, q_b: ArrayLike, speed: float) -> float:
     if not (math.isfinite(speed) and speed > 0):
         raise ValueError(f"speed must be a positive number of rad/s, got {speed}")
     a, b = joint_batch(np.stack([np.asarray(q_a, dtype=float), np.asarray(q_b, dtype=float)]))
-    return float(np.max(np.abs(_wrap(b - a)))) / speed
+    return float(np.max(np.abs(wrap_angle(b - a)))) / speed
 
 
 # -- writing ------------------------------------------------------------------------------
