@@ -9,9 +9,8 @@ import sys
 from pathlib import Path
 
 from robin_viewer.model import REPORT_LENGTHS, Robin
+from robin_viewer.section4 import PIPE_RADIUS, WELD_Z
 
-DEFAULT_PIPE_RADIUS = 0.36  # m: section 4's probe touches a pipe of this radius
-DEFAULT_WELD_Z = 0.5612  # m: section 4's end-effector height
 
 
 def default_session_path() -> Path:
@@ -30,6 +29,15 @@ def _lengths(parser: argparse.ArgumentParser) -> None:
     )
 
 
+def _pipe(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
+        "--pipe-radius", type=float, default=PIPE_RADIUS, help=f"pipe radius, m (default {PIPE_RADIUS:g}, section 4)"
+    )
+    parser.add_argument(
+        "--weld-z", type=float, default=WELD_Z, help=f"weld ring height on the pipe axis, m (default {WELD_Z:g})"
+    )
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="robin-viewer",
@@ -44,8 +52,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     parser.add_argument("--port", type=int, default=8080, help="port to serve on (default 8080)")
     _lengths(parser)
-    parser.add_argument("--pipe-radius", type=float, default=DEFAULT_PIPE_RADIUS, help="pipe radius in m (default 0.36)")
-    parser.add_argument("--weld-z", type=float, default=DEFAULT_WELD_Z, help="weld ring height on the pipe axis, m (default 0.5612)")
+    _pipe(parser)
     parser.add_argument(
         "--session",
         type=Path,
@@ -63,8 +70,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     scan = sub.add_parser("scan", help="solve a weld-scan path headless and write it as a waypoint file")
     _lengths(scan)
-    scan.add_argument("--weld-z", type=float, default=DEFAULT_WELD_Z, help="weld ring height, m")
-    scan.add_argument("--pipe-radius", type=float, default=DEFAULT_PIPE_RADIUS, help="pipe radius, m")
+    _pipe(scan)
     scan.add_argument("--from", dest="angle_from", type=float, required=True, help="first angle around the pipe, deg")
     scan.add_argument("--to", dest="angle_to", type=float, required=True, help="last angle around the pipe, deg (included)")
     scan.add_argument("--step", type=float, required=True, help="angle step, deg")

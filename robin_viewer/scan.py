@@ -33,8 +33,6 @@ from robin_viewer.model import Robin, Unreachable
 from robin_viewer.shape import shape_coordinates_batch
 from robin_viewer.waypoints import Waypoint, save_waypoints, waypoint_format, waypoints_from_q
 
-SECTION4_PIPE_RADIUS = math.hypot(*section4.END_EFFECTOR[:2])  # 0.36 m: section 4's probe touches this pipe
-SECTION4_WELD_Z = section4.END_EFFECTOR[2]  # 0.5612 m
 VERIFY_TOLERANCE = 1e-9  # m / rad: every solved point's x..alpha against its target
 MAX_POINTS = 200_000
 DEFAULT_MIN_JOINT_STEP = 0.1  # rad; the default limit is this or twice the angle step, the larger
@@ -75,8 +73,8 @@ class ScanSpec:
     angle_from: float
     angle_to: float
     step: float
-    pipe_radius: float = SECTION4_PIPE_RADIUS
-    weld_z: float = SECTION4_WELD_Z
+    pipe_radius: float = section4.PIPE_RADIUS
+    weld_z: float = section4.WELD_Z
     offset: float = 0.0
     raster_width: float = 0.0
     index_step: float | None = None

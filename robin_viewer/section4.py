@@ -16,6 +16,8 @@ from robin_viewer.geometry import FloatArray
 # Q_init as printed (7 entries); Algorithm 3 takes the first 6 and fixes q7 = 0 (ERRATA 6).
 Q_INIT_PRINTED = (0.6732, -0.2162, 0.4760, 1.4627, 2.8493, 1.7390, 1.9692)
 END_EFFECTOR = (0.36, 0.0, 0.5612)  # O7 held in every figure, m
+PIPE_RADIUS = math.hypot(*END_EFFECTOR[:2])  # 0.36 m: the probe touches a pipe of this radius
+WELD_Z = END_EFFECTOR[2]  # the weld ring the probe sits on
 START_SHAPE = (0.4051, 0.4224, math.pi / 2)  # r3, r5, alpha: the first value of each figure
 
 
