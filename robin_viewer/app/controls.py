@@ -37,8 +37,8 @@ from robin_viewer.section4 import CASES, q_init
 PRESET_NONE = "(pick a preset)"
 PRESET_START = "Start pose: Q_init (section 4, q7 = 0)"
 MM, DECI_DEG = 0.001, 0.1
-RELOADS = ("start", "mode", "preset")
-READOUT_RATE = 30.0  # Hz: joint readouts, status line and markdown refreshes at most  # states whose every target was loaded from the joints
+RELOADS = ("start", "mode", "preset")  # states whose every target was loaded from the joints
+READOUT_RATE = 30.0  # Hz: joint readouts, status line and markdown refresh at most this often
 
 
 def branch_option(branch: Branch, reachable: bool) -> str:
