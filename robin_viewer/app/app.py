@@ -16,6 +16,7 @@ from robin_viewer.app.clearance import Clearance, body_clearance
 from robin_viewer.app.controller import Controller, Mode, RobotState
 from robin_viewer.app.controls import Controls, StateView
 from robin_viewer.app.scene import RobotScene
+from robin_viewer.app.waypoint_panel import WaypointPanel
 from robin_viewer.geometry import matrix_to_euler_xyz
 from robin_viewer.model import REPORT_LENGTHS, Robin
 from robin_viewer.section4 import q_init
@@ -82,6 +83,14 @@ class RobinApp:
         if self.scene.robot.missing_meshes:
             raise OSError(f"{self.urdf_path}: meshes not loaded: {', '.join(self.scene.robot.missing_meshes)}")
         self.controls = Controls(self.server, self.controller, self.scene)
+        self.waypoints = WaypointPanel(
+            self.server,
+            self.controller,
+            self.robin,
+            session=options.session,
+            pipe_radius=options.pipe_radius,
+            weld_z=options.weld_z,
+        )
         self._radii = self._body_radii()
         self.commits = _Commits()
         self.clearance: Clearance | None = None
@@ -143,6 +152,7 @@ class RobinApp:
 
     def close(self) -> None:
         """Stop the app's threads, and its server if it made it (call before stopping a given server)."""
+        self.waypoints.close()
         self.controls.close()
         if self._owns_server:
             self.server.stop()

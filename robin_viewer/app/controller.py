@@ -368,6 +368,33 @@ class Controller:
 
         return self._command(command)
 
+    def go_to(self, q: ArrayLike, text: str, *, if_version: int | None = None) -> int | None:
+        """Move to the joints q (waypoint playback) and reload the current mode's target from them.
+
+        Serialised like apply_preset, and a reload like it (source "preset": the GUI loads every
+        input). `if_version`: move only if the state is still that version, so that a request made
+        meanwhile (the operator's input) wins. Returns the version committed, or None: not moved
+        (another commit came first; or q breaks a limit or its FK is not finite, said in the status).
+        """
+        qv = np.asarray(q, dtype=float)
+        if qv.shape != (7,) or not np.all(np.isfinite(qv)):
+            raise ValueError(f"go_to: q must be 7 finite joint angles, got {q!r}")
+        moved: list[int] = []
+
+        def command(state: RobotState) -> RobotState:
+            if if_version is not None and state.version != if_version:
+                return state
+            problem = self.robin.limit_violation(qv)
+            if problem is None and not np.all(np.isfinite(self.robin.frames(qv))):
+                problem = "FK not finite"
+            if problem is not None:
+                return replace(state, status=Status(False, f"{text}: {problem}"), source="preset", changed=())
+            moved.append(state.version + 1)  # _commit numbers it
+            return self._reloaded(replace(state, q=_joints(qv)), state.mode, Status(True, text), source="preset")
+
+        self._command(command)
+        return moved[0] if moved else None
+
     def _command(self, command: Callable[[RobotState], RobotState]) -> RobotState:
         if getattr(self._local, "draining", False):
             raise RuntimeError("a state listener must not issue commands (it would wait for itself)")
