@@ -469,10 +469,10 @@ def test_figure_overlays_are_the_report_configurations_solved_from_q_init(app: R
         panel.overlay_figure(figure)
         shown = panel.ghosts.shown
         cases = [c for c in CASES if c.figure == figure]
-        assert [g.label for g in shown] == [c.label for c in cases]
+        assert [f"Fig. {figure}: {g.label}" for g in shown] == [c.label for c in cases]
         for g, c in zip(shown, cases):
             np.testing.assert_allclose(app.robin.shape_coordinates(g.q), c.target, rtol=0, atol=1e-9)
-        assert f"figure {figure}" in panel.overlay_text.content
+        assert f"Fig. {figure}: 3 ghost(s)" in panel.overlay_text.content
     panel.clear_overlay()
     assert panel.ghosts.shown == () and panel.overlay_text.content == ""
     with pytest.raises(ValueError, match="5, 6 and 7"):

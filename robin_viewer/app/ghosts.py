@@ -25,6 +25,7 @@ ROOT = "/ghosts"
 MAX_GHOSTS = 12
 OPACITY = 0.4
 LABEL_POINTS = (3, 5, 2)  # elbows O3, O5, then O2
+LABEL_STAGGER = 0.03  # m
 # distinct from the live robot's colours, the pipe, the weld, and red (clearance warnings)
 PALETTE = (
     (60, 130, 240),
@@ -128,7 +129,8 @@ class GhostLayer:
                         receive_shadow=False,
                     )
                 )
-                position = tuple(origins[anchor].tolist())
+                # staggered up the pipe axis, so labels of ghosts that nearly coincide do not overlap
+                position = tuple((origins[anchor] + (0.0, 0.0, LABEL_STAGGER * i)).tolist())
                 self._handles.append(scene.add_label(f"{ROOT}/label{i}", g.label, position=position))
             self.shown = ghosts
 

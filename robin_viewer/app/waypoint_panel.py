@@ -287,7 +287,7 @@ class WaypointPanel:
             self.table.content = head
             return
         rows = [
-            f"| {i + 1} | {_md(w.name)} | {w.mode} | {' '.join(f'{math.degrees(v):.1f}' for v in w.q)} |"
+            f"| {i + 1} | {_md(w.name)} | {w.mode} | {' '.join(f'{math.degrees(v):.0f}' for v in w.q)} |"
             for i, w in enumerate(wps[:TABLE_ROWS])
         ]
         more = f"\n\n… and {len(wps) - TABLE_ROWS} more (all in the `Waypoint` list)" if len(wps) > TABLE_ROWS else ""
@@ -515,12 +515,13 @@ class WaypointPanel:
                 sol = self.robin.solve_shape(case.target, q_init())
                 if not sol.converged:
                     raise ValueError(f"{case.label}: not solved from Q_init ({sol.message})")
-                ghosts.append(Ghost(case.label, tuple(sol.q.tolist())))
+                # "r5 = 0.4758 m": short, so the three labels near one elbow stay readable
+                ghosts.append(Ghost(case.label.split(": ", 1)[1], tuple(sol.q.tolist())))
             self._figure_ghosts[figure] = ghosts
         return self._figure_ghosts[figure]
 
     def overlay_figure(self, figure: int, client: viser.ClientHandle | None = None) -> None:
-        self._show_ghosts(self.figure_ghosts(figure), client, f"figure {figure}: ")
+        self._show_ghosts(self.figure_ghosts(figure), client, f"Fig. {figure}: ")
 
     def _show_ghosts(self, ghosts: list[Ghost], client: viser.ClientHandle | None, what: str = "") -> None:
         self.ghosts.show(ghosts)
