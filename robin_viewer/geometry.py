@@ -65,3 +65,20 @@ def rotation_error(r_a: ArrayLike, r_b: ArrayLike) -> float:
     sin = 0.5 * np.linalg.norm([r[2, 1] - r[1, 2], r[0, 2] - r[2, 0], r[1, 0] - r[0, 1]])
     cos = 0.5 * (np.trace(r) - 1.0)
     return float(np.arctan2(sin, cos))
+
+
+def finite_tuple(values: object, n: int, what: str) -> tuple[float, ...]:
+    """`values` as n finite floats, or a ValueError that names `what`."""
+    if type(values) is tuple and len(values) == n and all(type(v) is float for v in values):
+        out: tuple[float, ...] = values  # the common case, without numpy's per-call cost
+    else:
+        try:
+            arr = np.asarray(values, dtype=float)
+        except (TypeError, ValueError):
+            raise ValueError(f"{what} must be {n} numbers, got {values!r}") from None
+        if arr.shape != (n,):
+            raise ValueError(f"{what} must be {n} numbers, got shape {arr.shape}")
+        out = tuple(arr.tolist())
+    if not all(map(math.isfinite, out)):
+        raise ValueError(f"{what} has non-finite entries: {out}")
+    return out

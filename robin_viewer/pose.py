@@ -9,12 +9,13 @@ from __future__ import annotations
 
 import itertools
 import math
+from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import ArrayLike
 
-from robin_viewer.geometry import FloatArray, euler_xyz_to_matrix, euler_xyz_to_rows, wrap_angle
+from robin_viewer.geometry import FloatArray, euler_xyz_to_matrix, euler_xyz_to_rows, finite_tuple, wrap_angle
 
 if TYPE_CHECKING:
     from robin_viewer.model import Robin
@@ -51,6 +52,29 @@ def branch_of(q: ArrayLike) -> Branch:
     return tuple(1 if v >= 0 else 2 for v in (math.cos(q3), math.sin(q4), math.sin(q6)))  # type: ignore[return-value]
 
 
+@dataclass(frozen=True)
+class PoseTarget:
+    """Algorithm 1's input: O7 (m), XYZ Euler angles of R_7^0 (rad, eq. 1), the carriage q1 (rad), a branch."""
+
+    position: tuple[float, float, float]
+    euler_xyz: tuple[float, float, float]
+    q1: float
+    branch: Branch
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "position", finite_tuple(self.position, 3, "pose position"))
+        object.__setattr__(self, "euler_xyz", finite_tuple(self.euler_xyz, 3, "pose euler_xyz"))
+        object.__setattr__(self, "q1", finite_tuple((self.q1,), 1, "pose q1")[0])
+        branch = tuple(self.branch)
+        if len(branch) != 3 or not all(type(v) is int and v in (1, 2) for v in branch):
+            raise ValueError(f"a branch is three of 1 or 2 (sol = [i j k]), got {self.branch!r}")
+        object.__setattr__(self, "branch", branch)
+
+    def values(self) -> tuple[float, ...]:
+        """x, y, z, the three Euler angles and q1."""
+        return (*self.position, *self.euler_xyz, self.q1)
+
+
 class PoseSolutions(dict[Branch, "FloatArray | None"]):
     """{(i, j, k): q (7,) or None}; `reasons[(i, j, k)]` says why a branch is None."""
 
@@ -61,16 +85,6 @@ class PoseSolutions(dict[Branch, "FloatArray | None"]):
     @property
     def reachable(self) -> list[Branch]:
         return [b for b, q in self.items() if q is not None]
-
-
-def _finite_floats(values: ArrayLike, n: int, name: str) -> list[float]:
-    arr = np.asarray(values, dtype=float)
-    if arr.shape != (n,):
-        raise ValueError(f"{name} has {n} entries, got shape {arr.shape}")
-    out = arr.tolist()
-    if not all(map(math.isfinite, out)):
-        raise ValueError(f"{name} has non-finite entries: {out}")
-    return out
 
 
 def solve_pose(
@@ -89,12 +103,12 @@ def solve_pose(
     """
     if not branches or not set(branches) <= set(BRANCHES):
         raise ValueError(f"branches must be some of {BRANCHES}, got {branches!r}")
-    x, y, z = _finite_floats(position, 3, "position")
-    alpha, beta, gamma = _finite_floats(euler_xyz, 3, "euler_xyz")
+    x, y, z = finite_tuple(position, 3, "position")
+    alpha, beta, gamma = finite_tuple(euler_xyz, 3, "euler_xyz")
     q1 = float(q1)
     if not math.isfinite(q1):
         raise ValueError(f"q1 must be finite, got {q1}")
-    ref = [0.0] * 7 if q_ref is None else _finite_floats(q_ref, 7, "q_ref")
+    ref = [0.0] * 7 if q_ref is None else finite_tuple(q_ref, 7, "q_ref")
     l1, l2, l3, l4 = robin.lengths
     (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = euler_xyz_to_rows(alpha, beta, gamma)  # eq. (4)
     x7, z7 = (r00, r10, r20), (r02, r12, r22)

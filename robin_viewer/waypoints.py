@@ -35,9 +35,9 @@ from typing import Any, Literal
 import numpy as np
 from numpy.typing import ArrayLike
 
-from robin_viewer.geometry import FloatArray, euler_xyz_to_matrix, matrix_to_euler_xyz, wrap_angle
+from robin_viewer.geometry import FloatArray, euler_xyz_to_matrix, finite_tuple, matrix_to_euler_xyz, wrap_angle
 from robin_viewer.model import Robin, joint_batch, joint_vector
-from robin_viewer.pose import Branch, branch_of
+from robin_viewer.pose import Branch, PoseTarget, branch_of
 from robin_viewer.shape import shape_coordinates_batch
 
 Format = Literal["csv", "json"]
@@ -67,25 +67,6 @@ class WaypointFileError(ValueError):
 
 
 @dataclass(frozen=True)
-class PoseTarget:
-    """Algorithm 1's input at a waypoint: O7 (m), XYZ Euler angles (rad), q1 (rad), branch (i, j, k)."""
-
-    position: tuple[float, float, float]
-    euler_xyz: tuple[float, float, float]
-    q1: float
-    branch: Branch
-
-    def __post_init__(self) -> None:
-        object.__setattr__(self, "position", _finite_tuple(self.position, 3, "pose position"))
-        object.__setattr__(self, "euler_xyz", _finite_tuple(self.euler_xyz, 3, "pose euler_xyz"))
-        object.__setattr__(self, "q1", _finite_tuple((self.q1,), 1, "pose q1")[0])
-        branch = tuple(self.branch)
-        if len(branch) != 3 or not all(type(v) is int and v in (1, 2) for v in branch):
-            raise ValueError(f"a branch is three of 1 or 2 (sol = [i j k]), got {self.branch!r}")
-        object.__setattr__(self, "branch", branch)
-
-
-@dataclass(frozen=True)
 class Waypoint:
     """A recorded configuration: name, q (7 joint angles, rad), mode, and both modes' targets."""
 
@@ -97,8 +78,8 @@ class Waypoint:
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "name", check_name(self.name))
-        object.__setattr__(self, "q", _finite_tuple(self.q, 7, "q"))
-        object.__setattr__(self, "shape_target", _finite_tuple(self.shape_target, 6, "shape target"))
+        object.__setattr__(self, "q", finite_tuple(self.q, 7, "q"))
+        object.__setattr__(self, "shape_target", finite_tuple(self.shape_target, 6, "shape target"))
         if self.mode not in MODES:
             raise ValueError(f"mode is one of {', '.join(MODES)}, got {self.mode!r}")
         if not isinstance(self.pose_target, PoseTarget):
@@ -125,22 +106,6 @@ def check_name(name: object) -> str:
     if _CONTROL.search(name):
         raise ValueError(f"a waypoint name must not contain control characters (newlines, tabs): {name!r}")
     return name
-
-
-def _finite_tuple(values: object, n: int, what: str) -> tuple[float, ...]:
-    if type(values) is tuple and len(values) == n and all(type(v) is float for v in values):
-        out: tuple[float, ...] = values  # the common case, without numpy's per-call cost
-    else:
-        try:
-            arr = np.asarray(values, dtype=float)
-        except (TypeError, ValueError):
-            raise ValueError(f"{what} must be {n} numbers, got {values!r}") from None
-        if arr.shape != (n,):
-            raise ValueError(f"{what} must be {n} numbers, got shape {arr.shape}")
-        out = tuple(arr.tolist())
-    if not all(map(math.isfinite, out)):
-        raise ValueError(f"{what} has non-finite entries: {out}")
-    return out
 
 
 # -- kinematics on batches ----------------------------------------------------------------

@@ -27,7 +27,7 @@ from numpy.typing import ArrayLike
 
 from robin_viewer.geometry import matrix_to_euler_xyz, rotation_error, wrap_angle
 from robin_viewer.model import Robin, Unreachable
-from robin_viewer.pose import BRANCHES, Branch
+from robin_viewer.pose import BRANCHES, Branch, PoseTarget
 from robin_viewer.shape import SHAPE_NAMES
 
 FK_TOLERANCE = 1e-9  # m and rad: a joint vector is shown only if the direct model reproduces its target
@@ -41,19 +41,6 @@ class Mode(str, enum.Enum):
     SHAPE = "Shape"
     POSE = "Full pose"
     JOINTS = "Joints"
-
-
-@dataclass(frozen=True)
-class PoseTarget:
-    """Algorithm 1's input: O7, XYZ Euler angles of R_7^0 (eq. 1), the carriage q1 and a branch."""
-
-    position: tuple[float, float, float]
-    euler_xyz: tuple[float, float, float]
-    q1: float
-    branch: Branch
-
-    def values(self) -> tuple[float, ...]:
-        return (*self.position, *self.euler_xyz, self.q1)
 
 
 @dataclass(frozen=True)
