@@ -19,11 +19,9 @@ from robin_viewer.app.scene import RobotScene
 from robin_viewer.app.waypoint_panel import WaypointPanel
 from robin_viewer.geometry import matrix_to_euler_xyz
 from robin_viewer.model import REPORT_LENGTHS, Robin
-from robin_viewer.section4 import q_init
+from robin_viewer.section4 import PIPE_RADIUS, WELD_Z, q_init
 from robin_viewer.urdf import robot_files
 
-DEFAULT_PIPE_RADIUS = 0.36  # m: section 4's probe touches a pipe of this radius
-DEFAULT_WELD_Z = 0.5612  # m: section 4's end-effector height
 
 
 @dataclass(frozen=True)
@@ -33,8 +31,8 @@ class AppOptions:
     host: str = "127.0.0.1"  # viser has no authentication: 0.0.0.0 only on a trusted network
     port: int = 8080
     lengths: tuple[float, float, float, float] = REPORT_LENGTHS
-    pipe_radius: float = DEFAULT_PIPE_RADIUS
-    weld_z: float = DEFAULT_WELD_Z
+    pipe_radius: float = PIPE_RADIUS
+    weld_z: float = WELD_Z
     session: Path | None = None  # waypoint autosave file (stored for the waypoint panel)
 
     def __post_init__(self) -> None:
