@@ -118,8 +118,10 @@ def solve_pose(
     c1, s1 = math.cos(q1), math.sin(q1)
     p0, p1, p2 = s1 * o5[1] + c1 * o5[0], o5[2], s1 * o5[0] - c1 * o5[1]
 
-    # eq. (6)
-    c4 = 0.5 * (p0 * p0 + p1 * p1 + p2 * p2 + l1 * l1 - l2 * l2 - l3 * l3 - 2.0 * l1 * p2) / (l3 * l2)
+    # eq. (6), its p2^2 + L1^2 - 2 L1 p2 kept as (p2 - L1)^2: expanded, it cancels to ~1e-16 of L1^2,
+    # which is 1e-13 of C4 when L1 >> L2, L3 (and S4 = sqrt(1 - C4^2) turns that into 3e-7)
+    h = p2 - l1
+    c4 = 0.5 * (p0 * p0 + p1 * p1 + h * h - l2 * l2 - l3 * l3) / (l3 * l2)
     if abs(c4) > 1.0 + C4_ROUNDING:
         reason = (
             f"C4 = {c4:.4f}, |C4| > 1: the wrist centre O5 is out of the arm's reach "
@@ -128,10 +130,10 @@ def solve_pose(
         return PoseSolutions(dict.fromkeys(branches), dict.fromkeys(branches, reason))
     c4 = max(-1.0, min(1.0, c4))
     s4_abs = math.sqrt(1.0 - c4 * c4)
-    s3s4 = -(p2 - l1) / l3  # eq. (7): S3 S4
+    s3s4 = -h / l3  # eq. (7): S3 S4
     if s3s4 * s3s4 > s4_abs * s4_abs + S4_SQUARED_ROUNDING:
         reason = (
-            f"|S3| = {abs(s3s4) / max(s4_abs, 1e-300):.4f} > 1: O5 is {abs(p2 - l1):.4f} m off the plane "
+            f"|S3| = {abs(s3s4) / max(s4_abs, 1e-300):.4f} > 1: O5 is {abs(h):.4f} m off the plane "
             f"q3 can reach with q1 = {math.degrees(q1):.1f} deg (eq. 7)"
         )
         return PoseSolutions(dict.fromkeys(branches), dict.fromkeys(branches, reason))
@@ -221,11 +223,12 @@ def solve_pose_batch(
     p1 = o5[:, 2:3]
     p2 = (s1 * o5[:, 0] - c1 * o5[:, 1])[:, None]
 
-    c4 = 0.5 * (p0**2 + p1**2 + p2**2 + l1**2 - l2**2 - l3**2 - 2.0 * l1 * p2) / (l3 * l2)  # eq. (6)
+    h = p2 - l1
+    c4 = 0.5 * (p0**2 + p1**2 + h**2 - l2**2 - l3**2) / (l3 * l2)  # eq. (6), as in solve_pose
     reachable = np.abs(c4) <= 1.0 + C4_ROUNDING
     c4 = np.clip(c4, -1.0, 1.0)
     s4_abs = np.sqrt(1.0 - c4**2)
-    s3s4 = -(p2 - l1) / l3  # eq. (7)
+    s3s4 = -h / l3  # eq. (7)
     reachable &= s3s4**2 <= s4_abs**2 + S4_SQUARED_ROUNDING
     s4_abs = np.maximum(s4_abs, np.abs(s3s4))
     s4 = sign_j * s4_abs
