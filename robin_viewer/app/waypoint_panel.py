@@ -252,20 +252,19 @@ class WaypointPanel:
 
     def _set(self, waypoints: Sequence[Waypoint], select: int | None = None) -> str | None:
         """Replace the list, autosave it, refresh the GUI; the autosave's error, if any."""
+        new = tuple(waypoints)
         with self._lock:
-            self._waypoints = tuple(waypoints)
+            error = self._autosave(new)  # first: whoever sees the new list can find it on disk
+            self._waypoints = new
             self._startup_notice = None
-            error = self._autosave()
             self._refresh(select)
             return error
 
-    def _autosave(self) -> str | None:
+    def _autosave(self, waypoints: tuple[Waypoint, ...]) -> str | None:
         if self.session is None:
             return None
         try:
-            save_session(
-                self.session, self._waypoints, robin=self.robin, pipe_radius=self.pipe_radius, weld_z=self.weld_z
-            )
+            save_session(self.session, waypoints, robin=self.robin, pipe_radius=self.pipe_radius, weld_z=self.weld_z)
         except (OSError, ValueError) as exc:
             return f"autosave to {self.session} failed: {exc}"
         return None
