@@ -17,7 +17,7 @@ operator's pace (one every 0.25 s), input event -> new joints; the ones before a
 baseline measured in the same process. Page and Python clocks are compared first (the
 sample with the shortest round trip) and latencies corrected by the difference.
 
-    python bench/load.py                  # prints the tables (about a minute)
+    python bench/load.py                  # prints the tables (one to two minutes)
     python bench/load.py --write-readme   # and puts them into bench/README.md
 """
 
@@ -330,8 +330,10 @@ clock: {1e3 * skew:+.1f} ms (± {1e3 * skew_error:.1f} ms), subtracted from the 
 - Typed bursts: the page runs {scenario.CHUNK} input events per task and React re-renders the GUI for
   each (the events/s column is the page's own rate). viser's page sends at most one GUI update
   per 50 ms, the latest value, from a timer that fires only between tasks: so few updates reach
-  the server, and an event's latency is mostly the wait for the end of its task. "Inputs sent as
-  themselves" isolates the rest: page -> websocket -> viser -> callback -> solve -> scene.
+  the server, and an event's latency is mostly the page's: the end of its task, a frame, the
+  timer. The next columns split the inputs whose own value reached the server into the page's
+  part (input -> handed to viser's websocket worker) and the rest (websocket -> viser ->
+  callback -> solve -> scene).
 - Flood: every update runs its callback on viser's thread pool (one request each); the
   controller solves the latest pending target whenever the solver is free, so "solves per
   event" is what its coalescing leaves, and the latency is the server's throughput.

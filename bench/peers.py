@@ -23,7 +23,7 @@ import math
 import time
 import warnings
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -34,6 +34,7 @@ from common import Timed, fmt_ratio, fmt_sci, fmt_us, machine, markdown_table, r
 
 from robin_viewer import Robin, Unreachable
 from robin_viewer.geometry import matrix_to_euler_xyz, rotation_error, wrap_angle
+from robin_viewer.pose import Branch, branch_of
 from robin_viewer.section4 import CASES, q_init
 
 SEED = 20240605
@@ -250,8 +251,18 @@ def project_all_branches(robin: Robin) -> Callable[..., tuple[list[np.ndarray], 
     return solve
 
 
+def project_one_branch(robin: Robin) -> Callable[..., tuple[list[np.ndarray], None]]:
+    """solve_pose for one given branch only (`branches=`): what teleoperation on a chosen branch needs."""
+
+    def solve(position: np.ndarray, euler: np.ndarray, q1: float, branch: Branch) -> tuple[list[np.ndarray], None]:
+        q = robin.solve_pose(position, euler, q1, branches=(branch,))[branch]
+        return ([] if q is None else [q]), None
+
+    return solve
+
+
 def project_nearest_branch(robin: Robin) -> Callable[..., tuple[list[np.ndarray], None]]:
-    """What the app does: all 8 branches of solve_pose (it has no single-branch entry), keep the nearest."""
+    """When the branch is not known: all 8 branches of solve_pose, keep the one nearest the start joints."""
     two_pi = 2.0 * math.pi
 
     def solve(
@@ -304,6 +315,27 @@ def pose_table(robin: Robin, targets: PoseTargets) -> tuple[str, list[str], dict
     rows.append(
         pose_row(robin, "robin solve_pose, 8 branches", "none", project_all_branches(robin), args, targets.transforms)
     )
+    branches = [branch_of(q) for q in targets.q_true]  # given, as the app's Branch dropdown gives it
+    args = [(positions[i], targets.euler[i], targets.q_true[i, 0], branches[i]) for i in range(n)]
+    one = pose_row(
+        robin,
+        "robin solve_pose, one branch (that of the true joints)",
+        "none",
+        project_one_branch(robin),
+        args,
+        targets.transforms,
+    )
+    back = np.array(
+        [
+            np.max(np.abs(wrap_angle(qs[0] - q))) if qs else math.inf
+            for (qs, _iterations), q in zip(one.timed.results, targets.q_true)
+        ]
+    )
+    note = (
+        f"`branches=(branch_of(q_true),)`; it gives back the true joints (max joint difference <= 1e-9 rad) for "
+        f"{int(np.sum(back <= 1e-9))} of {n} targets (worst {back.max():.0e} rad)"
+    )
+    rows.append(replace(one, note=note))
     for start, q_start in (("warm", targets.warm), ("cold", targets.cold)):
         args = [(positions[i], targets.euler[i], targets.q_true[i, 0], q_start[i].tolist()) for i in range(n)]
         rows.append(
@@ -378,12 +410,15 @@ def pose_table(robin: Robin, targets: PoseTargets) -> tuple[str, list[str], dict
     by_name = {f"{r.solver}|{r.start}": r for r in rows}
     all8 = by_name["robin solve_pose, 8 branches|none"]
     nearest = by_name["robin solve_pose, nearest branch|warm"]
+    single = by_name["robin solve_pose, one branch (that of the true joints)|none"]
     batch = by_name["robin solve_pose_batch, 8 branches|none"]
     facts = {
         "fastest_peer": fastest.timed.median,
         "all8_median": all8.timed.median,
         "all8_success": all8.success_rate,
         "nearest_median": nearest.timed.median,
+        "one_median": single.timed.median,
+        "one_success": single.success_rate,
         "batch_branch_per_s": 8.0 / (batch.timed.median * 1e-6),
         "batch_n": float(n),
         "rtb_literal": by_name["roboticstoolbox ik_LM, tol 1e-10|warm"].timed.median,
@@ -577,9 +612,10 @@ def verdicts(pose: dict[str, float], shape: dict[str, float]) -> list[str]:
             f"{pose['all8_median']:.1f} vs {pose['rtb_literal']:.1f} µs.",
         ),
         line(
-            pose["nearest_median"] <= pose["fastest_peer"] / 4,
-            f"one branch <= a quarter of the fastest peer ({pose['fastest_peer'] / 4:.1f} µs): there is no "
-            f"single-branch entry point; all 8 + nearest takes {pose['nearest_median']:.1f} µs; solve_pose_batch costs "
+            pose["one_median"] <= pose["fastest_peer"] / 4 and pose["one_success"] == 1.0,
+            f"solve_pose, one branch: median {pose['one_median']:.1f} µs vs a quarter of the fastest peer "
+            f"({pose['fastest_peer'] / 4:.1f} µs), success {100 * pose['one_success']:.1f} %; without the branch "
+            f"(all 8, keep the nearest) {pose['nearest_median']:.1f} µs; solve_pose_batch costs "
             f"{1e6 / pose['batch_branch_per_s']:.2f} µs per branch solution.",
         ),
         line(
