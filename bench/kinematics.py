@@ -142,9 +142,11 @@ def main() -> None:
     ]
     text = "\n".join(
         [
-            "`python bench/kinematics.py` (per call; each call run "
-            f"{args.repeat} times, the fastest kept). Warm: {args.warm_steps} slider steps (1 mm or 0.1 deg) of a "
-            "teleoperation session, each from the previous solution. Cold: the nine section-4 targets from Q_init.",
+            (
+                "`python bench/kinematics.py` (per call; each call run "
+                f"{args.repeat} times, the fastest kept). Warm: {args.warm_steps} slider steps (1 mm or 0.1 deg) of a "
+                "teleoperation session, each from the previous solution. Cold: the nine section-4 targets from Q_init."
+            ),
             "",
             table,
             "",

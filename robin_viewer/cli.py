@@ -12,7 +12,6 @@ from robin_viewer.model import REPORT_LENGTHS, Robin
 from robin_viewer.section4 import PIPE_RADIUS, WELD_Z
 
 
-
 def default_session_path() -> Path:
     state = os.environ.get("XDG_STATE_HOME") or str(Path.home() / ".local" / "state")
     return Path(state) / "robin-viewer" / "session.json"

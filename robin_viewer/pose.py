@@ -110,7 +110,7 @@ def solve_pose(
         raise ValueError(f"q1 must be finite, got {q1}")
     ref = [0.0] * 7 if q_ref is None else finite_tuple(q_ref, 7, "q_ref")
     l1, l2, l3, l4 = robin.lengths
-    (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = euler_xyz_to_rows(alpha, beta, gamma)  # eq. (4)
+    (r00, _, r02), (r10, _, r12), (r20, _, r22) = euler_xyz_to_rows(alpha, beta, gamma)  # eq. (4): x7, z7
     x7, z7 = (r00, r10, r20), (r02, r12, r22)
 
     # eq. (5): the wrist centre O5 in F0, then in F1

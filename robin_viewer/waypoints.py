@@ -37,7 +37,7 @@ from numpy.typing import ArrayLike
 
 from robin_viewer.geometry import FloatArray, euler_xyz_to_matrix, finite_tuple, matrix_to_euler_xyz, wrap_angle
 from robin_viewer.model import Robin, joint_batch, joint_vector
-from robin_viewer.pose import Branch, PoseTarget, branch_of
+from robin_viewer.pose import PoseTarget, branch_of
 from robin_viewer.shape import shape_coordinates_batch
 
 Format = Literal["csv", "json"]

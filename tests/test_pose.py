@@ -36,7 +36,7 @@ def test_all_branches_reproduce_random_poses(lengths):
         solutions = robin.solve_pose(position, euler, q[0])
         assert list(solutions) == list(BRANCHES)
         t = robin.forward(q)
-        for branch, qs in solutions.items():
+        for qs in solutions.values():
             assert qs is not None, solutions.reasons
             assert qs.shape == (7,) and np.all(np.isfinite(qs))
             assert np.all(qs > -math.pi) and np.all(qs <= math.pi)

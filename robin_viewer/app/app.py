@@ -23,7 +23,6 @@ from robin_viewer.section4 import PIPE_RADIUS, WELD_Z, q_init
 from robin_viewer.urdf import robot_files
 
 
-
 @dataclass(frozen=True)
 class AppOptions:
     """What `robin-viewer` starts with (see `robin-viewer --help`)."""
