@@ -97,7 +97,7 @@ METHODS: dict[str, Callable[[Robin, np.ndarray, np.ndarray], object]] = {
     "report as printed, e < 1e-4": lambda robin, t, q: algorithm3_as_printed(robin, t, q),
     "report as printed, e < 1e-20": lambda robin, t, q: algorithm3_as_printed(robin, t, q, e_max=1e-20),
     "project, FD Jacobian, e < 1e-4": lambda robin, t, q: robin.solve_shape(t, q, **REPORT),
-    "project, FD Jacobian, max|r| <= 1e-10": lambda robin, t, q: robin.solve_shape(t, q, **REPORT_TIGHT),
+    "project, FD Jacobian, max abs r <= 1e-10": lambda robin, t, q: robin.solve_shape(t, q, **REPORT_TIGHT),
 }
 
 
