@@ -70,7 +70,9 @@ def rotation_error(r_a: ArrayLike, r_b: ArrayLike) -> float:
 def finite_tuple(values: object, n: int, what: str) -> tuple[float, ...]:
     """`values` as n finite floats, or a ValueError that names `what`."""
     if type(values) is tuple and len(values) == n and all(type(v) is float for v in values):
-        out: tuple[float, ...] = values  # the common case, without numpy's per-call cost
+        out: tuple[float, ...] = values  # the common cases, without numpy's per-call cost
+    elif type(values) is np.ndarray and values.shape == (n,) and values.dtype == np.float64:
+        out = tuple(values.tolist())
     else:
         try:
             arr = np.asarray(values, dtype=float)

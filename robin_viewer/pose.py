@@ -183,8 +183,10 @@ def solve_pose(
             # q7 from x7 against x6 and y6 rather than R[3, 1:2] / S6: exact as S6 -> 0
             q7 = math.atan2(-s5 * a + c5 * b, c6 * (c5 * a + s5 * b) - s6 * c)
             rows[(i, j, k)] = [q1, q2, q3, q4, q5, math.atan2(s6, c6), q7]
-    q_all = np.array([rows[b] for b in branches])
-    q_all = wrap_angle(q_all)
+    if len(branches) <= 2:  # a few angles wrap faster one by one than through numpy
+        q_all = np.array([[wrap_angle(v) for v in rows[b]] for b in branches])
+    else:
+        q_all = wrap_angle(np.array([rows[b] for b in branches]))
     solutions: dict[Branch, FloatArray | None] = dict(zip(branches, q_all))
     reasons: dict[Branch, str] = {}
     if robin.limits is not None:
