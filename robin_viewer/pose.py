@@ -43,6 +43,7 @@ _ALL_WRISTS = _wrists_of(BRANCHES)
 
 
 def branch_label(branch: Branch) -> str:
+    """sol = [i j k] as the GUI shows it: "1 2 1"."""
     return " ".join(str(v) for v in branch)
 
 

@@ -27,7 +27,7 @@ from numpy.typing import ArrayLike
 
 from robin_viewer.geometry import matrix_to_euler_xyz, rotation_error, wrap_angle
 from robin_viewer.model import Robin, Unreachable
-from robin_viewer.pose import BRANCHES, Branch, PoseTarget
+from robin_viewer.pose import BRANCHES, Branch, PoseTarget, branch_label
 from robin_viewer.shape import SHAPE_NAMES
 
 FK_TOLERANCE = 1e-9  # m and rad: a joint vector is shown only if the direct model reproduces its target
@@ -544,7 +544,7 @@ class Controller:
         position, euler = pose_of(self.robin, q)
         branch, distance, reachable = matching_branch(self.robin, q)
         if mode == Mode.POSE:
-            status = replace(status, text=status.text + f", branch {' '.join(map(str, branch))}")
+            status = replace(status, text=status.text + f", branch {branch_label(branch)}")
             if distance > FK_TOLERANCE:
                 status = replace(
                     status, text=status.text + f" (the nearest; no branch within {distance:.1e} rad of the joints)"

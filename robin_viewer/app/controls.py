@@ -31,7 +31,7 @@ from robin_viewer.app.clearance import Clearance
 from robin_viewer.app.controller import Controller, Mode, RobotState
 from robin_viewer.app.scene import RobotScene, matrix_to_wxyz
 from robin_viewer.geometry import euler_xyz_to_matrix, matrix_to_euler_xyz
-from robin_viewer.pose import BRANCHES, Branch
+from robin_viewer.pose import BRANCHES, Branch, branch_label
 from robin_viewer.section4 import CASES, q_init
 
 PRESET_NONE = "(pick a preset)"
@@ -42,7 +42,7 @@ READOUT_RATE = 30.0  # Hz: joint readouts, status line and markdown refresh at m
 
 
 def branch_option(branch: Branch, reachable: bool) -> str:
-    return f"{' '.join(map(str, branch))} ({'reachable' if reachable else 'unreachable'})"
+    return f"{branch_label(branch)} ({'reachable' if reachable else 'unreachable'})"
 
 
 def parse_branch(option: str) -> Branch:
@@ -393,7 +393,7 @@ class Controls:
             self._set_text(self.status, f"**{state.mode.value}** · ⚠️ **{s.coordinate or 'target'}**: {s.text}{timing}")
         sc, p = view.shape, view.position
         e = [math.degrees(v) for v in view.euler_xyz]
-        branch = f" · branch {' '.join(map(str, state.pose_target.branch))}" if state.mode == Mode.POSE else ""
+        branch = f" · branch {branch_label(state.pose_target.branch)}" if state.mode == Mode.POSE else ""
         self._set_text(
             self.coordinates,
             f"**Shape** x {sc[0]:.4f} · y {sc[1]:.4f} · z {sc[2]:.4f} · r3 {sc[3]:.4f} · r5 {sc[4]:.4f} m"
