@@ -31,6 +31,9 @@ CHROMIUM_ARGS = [
     "--disable-dev-shm-usage",
 ]
 VIEWPORT = {"width": 1400, "height": 850}
+# How long a page may lag behind the server: while another page on the same machine starts
+# (shader compiles, mesh uploads in software WebGL), a page was measured 5-10 s behind.
+PAGE_LAG = 30.0
 
 
 def chromium_path() -> str | None:
@@ -40,7 +43,7 @@ def chromium_path() -> str | None:
     return None
 
 
-def wait_until(predicate: Callable[[], bool], timeout: float = 10.0, interval: float = 0.01) -> bool:
+def wait_until(predicate: Callable[[], bool], timeout: float = PAGE_LAG, interval: float = 0.01) -> bool:
     end = time.monotonic() + timeout
     while time.monotonic() < end:
         if predicate():
@@ -107,7 +110,7 @@ def open_page(browser: object, live: LiveApp, settle: float = 3.5):  # type: ign
     page = browser.new_page(viewport=VIEWPORT)  # type: ignore[attr-defined]
     page.goto(live.url)
     page.wait_for_selector("svg.tabler-icon-cloud-check", timeout=30_000)
-    assert wait_until(lambda: len(live.clients) > before, 10.0), "the server never saw the client connect"
+    assert wait_until(lambda: len(live.clients) > before), "the server never saw the client connect"
     time.sleep(settle)
     return page
 
@@ -116,7 +119,7 @@ def input_id(page, label: str) -> str:  # type: ignore[no-untyped-def]
     """The id a GUI label points at (exact label text; hidden folders are not in the page)."""
     labels = page.locator(f'label:text-is("{label}")')
     # a folder the server just showed takes a moment to reach the page
-    assert wait_until(lambda: labels.count() == 1, 5.0), f"{labels.count()} labels {label!r} in the page"
+    assert wait_until(lambda: labels.count() == 1), f"{labels.count()} labels {label!r} in the page"
     return labels.get_attribute("for")
 
 

@@ -40,7 +40,7 @@ def _to_mode(page, live_app, mode: Mode) -> None:  # noqa: F811
 
 
 def _wait_version(live_app, version: int) -> None:  # noqa: F811
-    assert wait_until(lambda: live_app.app.controller.state.version > version, 10.0), "the server did not move"
+    assert wait_until(lambda: live_app.app.controller.state.version > version), "the server did not move"
     assert live_app.app.controller.wait_idle()
 
 
@@ -59,7 +59,7 @@ def test_r3_from_the_browser_runs_solve_shape_from_the_previous_joints(page, liv
     np.testing.assert_allclose(after.joints, expected, rtol=0, atol=1e-12)
     assert np.max(np.abs(after.joints - before.joints)) > 1e-3  # it did move
     # the page's read-only readouts follow the server (2 decimals of a degree)
-    assert wait_until(lambda: abs(read_number(page, "q3") - math.degrees(after.q[2])) < 0.006, 5.0)
+    assert wait_until(lambda: abs(read_number(page, "q3") - math.degrees(after.q[2])) < 0.006)
 
 
 def test_unreachable_r5_holds_the_pose_and_says_why(page, live_app):  # noqa: F811
@@ -71,7 +71,7 @@ def test_unreachable_r5_holds_the_pose_and_says_why(page, live_app):  # noqa: F8
     state = app.controller.state
     assert not state.status.ok and state.status.coordinate == "r5"
     assert state.q == before.q
-    assert wait_until(lambda: "r5" in page.get_by_text("holding the last valid pose").first.inner_text(), 5.0)
+    assert wait_until(lambda: "r5" in page.get_by_text("holding the last valid pose").first.inner_text())
     set_number(page, "r5", round(before.shape_target[4], 3))  # and back
     _wait_version(live_app, state.version)
     assert app.controller.state.status.ok
@@ -84,7 +84,7 @@ def test_pose_mode_preselects_the_branch_and_another_branch_moves_there(page, li
     _to_mode(page, live_app, Mode.POSE)
     state = app.controller.state
     assert state.q == q_shape  # the switch did not move the robot
-    assert wait_until(lambda: parse_branch(dropdown_value(page, "Branch")) == state.pose_target.branch, 5.0)
+    assert wait_until(lambda: parse_branch(dropdown_value(page, "Branch")) == state.pose_target.branch)
     other = next(b for b in BRANCHES if b != state.pose_target.branch and b in state.reachable)
     choose(page, "Branch", branch_option(other, True))
     _wait_version(live_app, state.version)
@@ -114,7 +114,7 @@ def test_the_3d_canvas_shows_the_scene_and_follows_the_robot(page, live_app):  #
 def test_two_pages_show_the_same_robot(browser, page, live_app):  # noqa: F811
     app = live_app.app
     _to_mode(page, live_app, Mode.SHAPE)
-    other = open_page(browser, live_app, settle=1.0)
+    other = open_page(browser, live_app)
     try:
         before = app.controller.state
         r3 = 0.43 if abs(before.shape_target[3] - 0.43) > 0.005 else 0.45
@@ -122,14 +122,14 @@ def test_two_pages_show_the_same_robot(browser, page, live_app):  # noqa: F811
         _wait_version(live_app, before.version)
         q = app.controller.state.q
         for p in (page, other):
-            assert wait_until(lambda p=p: abs(read_number(p, "r3") - r3) < 1e-9, 5.0)
+            assert wait_until(lambda p=p: abs(read_number(p, "r3") - r3) < 1e-9)
             assert wait_until(
-                lambda p=p: all(abs(read_number(p, f"q{i + 1}") - math.degrees(q[i])) < 0.006 for i in range(7)), 5.0
+                lambda p=p: all(abs(read_number(p, f"q{i + 1}") - math.degrees(q[i])) < 0.006 for i in range(7))
             )
         # and a change from the second page shows on the first
         choose(other, "Mode", Mode.POSE.value)
         assert wait_until(lambda: app.controller.state.mode == Mode.POSE)
-        assert wait_until(lambda: dropdown_value(page, "Mode") == Mode.POSE.value, 5.0)
+        assert wait_until(lambda: dropdown_value(page, "Mode") == Mode.POSE.value)
         assert app.controller.state.q == q
     finally:
         other.close()

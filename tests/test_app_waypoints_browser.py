@@ -43,9 +43,9 @@ def test_a_recorded_waypoint_survives_a_reload_and_downloads_as_csv(browser, liv
     try:
         box = _text_box(page, "Waypoint name")
         box.fill("weld start")
-        assert wait_until(lambda: panel.name.value == "weld start", 5.0), "the name never reached the server"
+        assert wait_until(lambda: panel.name.value == "weld start"), "the name never reached the server"
         page.get_by_role("button", name="Record", exact=True).click()
-        assert wait_until(lambda: len(panel.waypoints) == 1, 5.0)
+        assert wait_until(lambda: len(panel.waypoints) == 1)
         assert panel.waypoints[0].name == "weld start"
         assert panel.waypoints[0].q == live.app.controller.state.q
         assert [w.name for w in load_session(panel.session).waypoints] == ["weld start"]  # autosaved

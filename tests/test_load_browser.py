@@ -39,6 +39,7 @@ import numpy as np
 import pytest
 import viser
 from browser import (
+    PAGE_LAG,
     LiveApp,
     browser,  # noqa: F401 (fixture)
     input_id,
@@ -58,7 +59,7 @@ RESPONSE_BOUND = 0.5  # s, input event -> its joints on the server, after the bu
 HEAP_BOUND = 1 << 20  # bytes of Python heap a 1000-event burst may leave behind: 1 KiB per event
 RSS_BOUND = 32 << 20  # bytes of resident memory likewise (allocator arenas make RSS coarse)
 VIEWPORT = {"width": 800, "height": 600}  # software WebGL costs by the pixel; the GUI panel fits
-WAIT = 20.0  # s, for anything to arrive: software WebGL on a loaded 2-core machine stalls pages for seconds
+WAIT = PAGE_LAG  # s, for anything to arrive
 
 # -- in the page ---------------------------------------------------------------------
 BURST_JS = """async ({uid, values, chunk}) => {
