@@ -17,6 +17,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
+import pinocchio as pin
 from common import REPO, Timed, fmt_sci, fmt_us, machine, markdown_table, replace_section, time_each, versions
 
 from robin_viewer import BRANCHES, Robin
@@ -65,7 +66,9 @@ def algorithm3_as_printed(
     return AsPrinted(q, k, float(np.max(np.abs(r))), bool(r @ r < e_max))
 
 
-def row(name: str, timed: Timed, iterations: list[int] | None = None, residuals: list[float] | None = None) -> list[str]:
+def row(
+    name: str, timed: Timed, iterations: list[int] | None = None, residuals: list[float] | None = None
+) -> list[str]:
     its = f"{statistics.mean(iterations):.2f} (max {max(iterations)})" if iterations else ""
     res = fmt_sci(max(residuals)) if residuals else ""
     return [name, fmt_us(timed.median), fmt_us(timed.p95), its, res]
@@ -127,14 +130,26 @@ def main() -> None:
     qs = rng.uniform(-math.pi, math.pi, (args.poses, 7))
     poses = [(t[:3, 3], matrix_to_euler_xyz(t[:3, :3]), q[0]) for q, t in zip(qs, robin.forward_batch(qs))]
     one_branch = [(*p, None, (BRANCHES[n % 8],)) for n, p in enumerate(poses)]
+    model, data = robin.rigid_body.model, robin.rigid_body.data
     rows = [
+        # what one pinocchio call costs from Python on this machine (the targets assume ~0.6 and ~1 µs)
+        row(
+            "calibration: pin.forwardKinematics",
+            time_each(lambda q: pin.forwardKinematics(model, data, q), [(q,) for q in qs], repeat=args.repeat),
+        ),
+        row(
+            "calibration: pin.computeJointJacobians",
+            time_each(lambda q: pin.computeJointJacobians(model, data, q), [(q,) for q in qs], repeat=args.repeat),
+        ),
         row("forward (eq. 3)", time_each(robin.forward, [(q,) for q in qs], repeat=args.repeat)),
         row("solve_pose, all 8 branches", time_each(robin.solve_pose, poses, repeat=args.repeat)),
         row("solve_pose, one branch", time_each(robin.solve_pose, one_branch, repeat=args.repeat)),
     ]
     warm_rows, warm = shape_rows(robin, "warm", warm_session(robin, args.warm_steps), args.repeat)
     cold_rows, cold = shape_rows(robin, "cold", [(np.array(c.target), q_init()) for c in CASES], args.repeat)
-    table = markdown_table(["call", "median µs", "p95 µs", "iterations (mean, max)", "max residual"], rows + warm_rows + cold_rows)
+    table = markdown_table(
+        ["call", "median µs", "p95 µs", "iterations (mean, max)", "max residual"], rows + warm_rows + cold_rows
+    )
     ratios = [
         f"- {label}, {method}: {medians[method] / medians['project']:.2f}x"
         for label, medians in (("warm", warm), ("cold", cold))

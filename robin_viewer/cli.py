@@ -40,8 +40,7 @@ def _pipe(parser: argparse.ArgumentParser) -> None:
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="robin-viewer",
-        description="Teleoperate the ROBIN pipe-inspection arm in a browser. "
-        "With no subcommand, starts the web app.",
+        description="Teleoperate the ROBIN pipe-inspection arm in a browser. With no subcommand, starts the web app.",
     )
     parser.add_argument(
         "--host",
@@ -71,10 +70,14 @@ def build_parser() -> argparse.ArgumentParser:
     _lengths(scan)
     _pipe(scan)
     scan.add_argument("--from", dest="angle_from", type=float, required=True, help="first angle around the pipe, deg")
-    scan.add_argument("--to", dest="angle_to", type=float, required=True, help="last angle around the pipe, deg (included)")
+    scan.add_argument(
+        "--to", dest="angle_to", type=float, required=True, help="last angle around the pipe, deg (included)"
+    )
     scan.add_argument("--step", type=float, required=True, help="angle step, deg")
     scan.add_argument("--offset", type=float, default=0.0, help="index offset from the weld centre along z, m")
-    scan.add_argument("--raster-width", type=float, default=0.0, help="raster across the weld: total width, m (0: line scan)")
+    scan.add_argument(
+        "--raster-width", type=float, default=0.0, help="raster across the weld: total width, m (0: line scan)"
+    )
     scan.add_argument("--index-step", type=float, default=None, help="raster index step across the weld, m")
     scan.add_argument("--r3", type=float, default=None, help="elbow distance r3, m (default: section 4's)")
     scan.add_argument("--r5", type=float, default=None, help="elbow distance r5, m (default: section 4's)")

@@ -249,4 +249,3 @@ def robot_meshes(robin: Robin) -> dict[str, trimesh.Trimesh]:
 def stl_bytes(mesh: trimesh.Trimesh) -> bytes:
     """Binary STL (trimesh writes an all-zero header, so equal meshes give equal bytes)."""
     return bytes(trimesh.exchange.stl.export_stl(mesh))
-

@@ -109,7 +109,9 @@ def solve_pose(
     q1 = float(q1)
     if not math.isfinite(q1):
         raise ValueError(f"q1 must be finite, got {q1}")
-    ref = [0.0] * 7 if q_ref is None else finite_tuple(q_ref, 7, "q_ref")
+    # the angles that go into q unchanged are wrapped here; the others come from atan2, in [-pi, pi]
+    q1 = wrap_angle(q1)
+    ref = [0.0] * 7 if q_ref is None else [wrap_angle(v) for v in finite_tuple(q_ref, 7, "q_ref")]
     l1, l2, l3, l4 = robin.lengths
     (r00, _, r02), (r10, _, r12), (r20, _, r22) = euler_xyz_to_rows(alpha, beta, gamma)  # eq. (4): x7, z7
     x7, z7 = (r00, r10, r20), (r02, r12, r22)
@@ -184,10 +186,8 @@ def solve_pose(
             # q7 from x7 against x6 and y6 rather than R[3, 1:2] / S6: exact as S6 -> 0
             q7 = math.atan2(-s5 * a + c5 * b, c6 * (c5 * a + s5 * b) - s6 * c)
             rows[(i, j, k)] = [q1, q2, q3, q4, q5, math.atan2(s6, c6), q7]
-    if len(branches) <= 2:  # a few angles wrap faster one by one than through numpy
-        q_all = np.array([[wrap_angle(v) for v in rows[b]] for b in branches])
-    else:
-        q_all = wrap_angle(np.array([rows[b] for b in branches]))
+    q_all = np.array([rows[b] for b in branches])
+    q_all[q_all == -math.pi] = math.pi  # atan2's -pi is pi in (-pi, pi]
     solutions: dict[Branch, FloatArray | None] = dict(zip(branches, q_all))
     reasons: dict[Branch, str] = {}
     if robin.limits is not None:
@@ -212,7 +212,9 @@ def solve_pose_batch(
     euler = np.asarray(euler_xyz, dtype=float)
     q1 = np.asarray(q1, dtype=float)
     if o7.ndim != 2 or o7.shape[1] != 3 or euler.shape != o7.shape or q1.shape != o7.shape[:1]:
-        raise ValueError(f"expected positions (N, 3), euler_xyz (N, 3), q1 (N,); got {o7.shape}, {euler.shape}, {q1.shape}")
+        raise ValueError(
+            f"expected positions (N, 3), euler_xyz (N, 3), q1 (N,); got {o7.shape}, {euler.shape}, {q1.shape}"
+        )
     if not (np.isfinite(o7).all() and np.isfinite(euler).all() and np.isfinite(q1).all()):
         raise ValueError("positions, euler_xyz and q1 must be finite")
     l1, l2, l3, l4 = robin.lengths

@@ -75,7 +75,7 @@ def shape_coordinates_batch(robin: Robin, q: ArrayLike) -> FloatArray:
 
 _M_FIXED = np.hstack([np.eye(5, 3), np.zeros((5, 3))])
 _M_VARIABLE = np.ravel_multi_index(
-    ([0, 0, 1, 1, 2, 2, 3, 3, 4, 4, 4, 4, 4], [4, 5, 3, 5, 3, 4, 0, 1, 0, 1, 3, 4, 5]), (5, 6)
+    ([0, 0, 1, 1, 2, 2, 3, 3, 3, 3, 4, 4, 4, 4, 4], [4, 5, 3, 5, 3, 4, 0, 1, 3, 4, 0, 1, 3, 4, 5]), (5, 6)
 )
 
 
@@ -89,30 +89,37 @@ class _NewtonModel:
         rb = robin.rigid_body
         self.model, self.data = rb.model, rb.data
         self.l4 = robin.lengths[3]
+        # views into data: pinocchio updates them in place, which saves two wrapper objects per call
+        # joint 7's frame is T_6^0 Rz(q7): origin O6 = O5 (d6 = 0), z axis z6 = z7 (alpha7 = 0)
+        placement = self.data.oMi[7]
+        self._o5_view, self._z7_view = placement.translation, placement.rotation[:, 2]
+        self._j_world = self.data.J
 
     def values(self, q: FloatArray, with_jacobian: bool = False) -> list[float]:
         """x, y, z, r5, alpha at q; with_jacobian also keeps what `jacobian` needs at this q."""
         if with_jacobian:
             pin.computeJointJacobians(self.model, self.data, q)  # forward kinematics included
-            self._j = pin.getJointJacobian(self.model, self.data, 7, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
         else:
             pin.forwardKinematics(self.model, self.data, q)
-        # joint 7's frame is T_6^0 Rz(q7): origin O6 = O5 (d6 = 0), z axis z6 = z7 (alpha7 = 0)
-        m = self.data.oMi[7]
-        self._o5, self._z7 = o5, z7 = m.translation.tolist(), m.rotation[:, 2].tolist()
+        self._jacobian_is_current = with_jacobian
+        self._o5, self._z7 = o5, z7 = self._o5_view.tolist(), self._z7_view.tolist()
         o7 = [o5[0] + self.l4 * z7[0], o5[1] + self.l4 * z7[1], o5[2] + self.l4 * z7[2]]
         return [o7[0], o7[1], o7[2], math.hypot(o5[0], o5[1]), _alpha(o7, z7)]
 
     def jacobian(self, q: FloatArray | None = None) -> FloatArray:
-        """G = dF/dQ_13456 (5 x 5) as M @ J, J pinocchio's 6 x 5 joint Jacobian at O5.
+        """G = dF/dQ_13456 (5 x 5) as M @ J, J the 5 free columns of pinocchio's joint Jacobians.
 
-        Without q: at the point of the last `values(q, with_jacobian=True)`.
+        J is in the world frame (data.J: each joint's twist (v, w) at the world origin), so a
+        point P moves by v + w x P and an axis z by w x z. Without q: at the point of the
+        last `values(q, with_jacobian=True)`.
         """
         if q is not None:
             self.values(q, with_jacobian=True)
-        (p0, p1, _), (a, b, c) = self._o5, self._z7
+        if not self._jacobian_is_current:
+            raise RuntimeError("the Jacobian needs values(q, with_jacobian=True) at this q first")
+        (p0, p1, p2), (a, b, c) = self._o5, self._z7
         l4 = self.l4
-        x, y = p0 + l4 * a, p1 + l4 * b
+        x, y, z = p0 + l4 * a, p1 + l4 * b, p2 + l4 * c  # O7
         rho2 = x * x + y * y
         rho = math.sqrt(rho2)
         cphi, sphi = x / rho, y / rho
@@ -120,18 +127,19 @@ class _NewtonModel:
         w_t = cphi * a + sphi * b
         n2 = u * u + v * v
         r5 = math.hypot(p0, p1)
-        # d alpha = a_o . d O7 + a_z . d z7 ; d O7 = d O5 + L4 d z7 ; d z7 = w x z7 = S w
+        n0, n1 = p0 / r5, p1 / r5  # d r5 = n . d O5
+        # d alpha = a_o . d O7 + a_z . d z7 (a_o in the plane: z7 . y_t does not depend on phi)
         k = v * w_t / (rho2 * n2)
         ao0, ao1 = -k * y, k * x
-        e0, e1, e2 = l4 * ao0 + v * sphi / n2, l4 * ao1 - v * cphi / n2, u / n2
-        # M = [[I, L4 S], [p_xy / r5, 0], [a_o, (L4 a_o + a_z) S]]; its fixed entries are in _M_FIXED
+        az0, az1, az2 = v * sphi / n2, -v * cphi / n2, u / n2
+        # rows of M: [I, -[O7]x]; [n, O5 x n]; [a_o, O7 x a_o + z7 x a_z]; fixed entries in _M_FIXED
         m = _M_FIXED.copy()
         m.flat[_M_VARIABLE] = [
-            l4 * c, -l4 * b, -l4 * c, l4 * a, l4 * b, -l4 * a,
-            p0 / r5, p1 / r5,
-            ao0, ao1, -e1 * c + e2 * b, e0 * c - e2 * a, -e0 * b + e1 * a,
+            z, -y, -z, x, y, -x,
+            n0, n1, -p2 * n1, p2 * n0,
+            ao0, ao1, -z * ao1 + b * az2 - c * az1, z * ao0 + c * az0 - a * az2, x * ao1 - y * ao0 + a * az1 - b * az0,
         ]  # fmt: skip
-        return m.dot(self._j.take(_FREE, axis=1))
+        return m.dot(self._j_world.take(_FREE, axis=1))
 
 
 def _finite_difference_jacobian(newton: _NewtonModel, q: FloatArray, f0: list[float], step: float) -> FloatArray:
@@ -232,13 +240,13 @@ def solve_shape(
 
     def done(r: list[float]) -> bool:
         if stop == "squared":
-            return sum(v * v for v in r) < tolerance
-        return max(abs(v) for v in r) <= tolerance
+            return math.hypot(*r) ** 2 < tolerance
+        return max(map(abs, r)) <= tolerance
 
     analytic = jacobian == "analytic"
     f = newton.values(q, with_jacobian=analytic)
     r = residual_of(f)
-    err = sum(v * v for v in r)
+    norm = math.hypot(*r)  # the squared residual of the backtracking, as its root
     iterations = 0
     while not done(r) and iterations < max_iterations:
         iterations += 1
@@ -252,13 +260,13 @@ def solve_shape(
             # the Jacobian is taken at each trial point: the accepted one needs it next
             f_new = newton.values(q_new, with_jacobian=analytic)
             r_new = residual_of(f_new)
-            err_new = sum(v * v for v in r_new)
-            if err_new < err:
+            norm_new = math.hypot(*r_new)
+            if norm_new < norm:
                 break
             step = 0.5 * step
         else:
             break
-        q, f, r, err = q_new, f_new, r_new, err_new
+        q, f, r, norm = q_new, f_new, r_new, norm_new
     # r3 is exact by construction (eq. 20); the others come from the iterations
     # q is the iterate with the lowest residual: it only ever decreases
     converged = done(r)
