@@ -8,12 +8,16 @@ placement of the next joint; the last one places the `tcp` frame, which is F7.
 from __future__ import annotations
 
 import threading
+from collections.abc import Callable
 from dataclasses import dataclass
+from typing import TypeVar
 
 import numpy as np
 import pinocchio as pin
 
 from robin_viewer.model import DHRow
+
+T = TypeVar("T")
 
 
 def _row_placement(row: DHRow) -> pin.SE3:
@@ -36,6 +40,14 @@ class RigidBodyModel:
         if data is None:
             data = self._local.data = self.model.createData()
         return data
+
+    def per_thread(self, name: str, make: Callable[[], T]) -> T:
+        """This thread's object `name`, made once by `make` (e.g. a solver's views into `data`)."""
+        value = getattr(self._local, name, None)
+        if value is None:
+            value = make()
+            setattr(self._local, name, value)
+        return value
 
 
 def build_rigid_body_model(table: tuple[DHRow, ...]) -> RigidBodyModel:

@@ -230,13 +230,13 @@ def solve_shape(
     q = np.zeros(7)  # q7 = 0 (Algorithm 3)
     q[:6] = q0[:6]
     q[1] = q2_from_r3(robin, x[3], q[1])
-    newton = _NewtonModel(robin)
+    newton = robin.rigid_body.per_thread("newton", lambda: _NewtonModel(robin))
     goal = [x[i] for i in _NEWTON_ROWS]
 
-    def residual_of(values: list[float]) -> list[float]:
-        r = [g - v for g, v in zip(goal, values)]
-        r[4] = wrap_angle(r[4])  # ERRATA 8
-        return r
+    g0, g1, g2, g3, g4 = goal
+
+    def residual_of(f: list[float]) -> list[float]:
+        return [g0 - f[0], g1 - f[1], g2 - f[2], g3 - f[3], wrap_angle(g4 - f[4])]  # alpha wrapped, ERRATA 8
 
     def done(r: list[float]) -> bool:
         if stop == "squared":
