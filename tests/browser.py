@@ -109,7 +109,7 @@ def open_page(browser: object, live: LiveApp, settle: float = 3.5):  # type: ign
     before = len(live.clients)
     page = browser.new_page(viewport=VIEWPORT)  # type: ignore[attr-defined]
     page.goto(live.url)
-    page.wait_for_selector("svg.tabler-icon-cloud-check", timeout=30_000)
+    page.wait_for_selector("svg.tabler-icon-cloud-check", timeout=1e3 * PAGE_LAG)
     assert wait_until(lambda: len(live.clients) > before), "the server never saw the client connect"
     time.sleep(settle)
     return page

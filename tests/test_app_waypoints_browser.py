@@ -8,6 +8,7 @@ import time
 
 import pytest
 from browser import (
+    PAGE_LAG,
     LiveApp,
     browser,  # noqa: F401 (fixture)
     dropdown_value,
@@ -51,13 +52,13 @@ def test_a_recorded_waypoint_survives_a_reload_and_downloads_as_csv(browser, liv
         assert [w.name for w in load_session(panel.session).waypoints] == ["weld start"]  # autosaved
 
         page.reload()
-        page.wait_for_selector("svg.tabler-icon-cloud-check", timeout=30_000)
+        page.wait_for_selector("svg.tabler-icon-cloud-check", timeout=1e3 * PAGE_LAG)
         # the list lives on the server: the reloaded page shows it again
-        page.locator("td", has_text="weld start").first.wait_for(timeout=10_000)  # the table row
+        page.locator("td", has_text="weld start").first.wait_for(timeout=1e3 * PAGE_LAG)  # the table row
         assert page.locator("td", has_text="weld start").count() == 1
         assert dropdown_value(page, "Waypoint") == "1: weld start"
 
-        with page.expect_download(timeout=15_000) as download:
+        with page.expect_download(timeout=1e3 * PAGE_LAG) as download:
             page.get_by_role("button", name="Export CSV", exact=True).click()
         path = tmp_path / "waypoints.csv"
         download.value.save_as(path)
@@ -71,7 +72,7 @@ def test_a_recorded_waypoint_survives_a_reload_and_downloads_as_csv(browser, liv
         bad = tmp_path / "bad.csv"
         bad.write_text(lines[0] + "\nbroken,1,2,3\n")
         page.locator('input[type="file"]').set_input_files(str(bad))
-        page.get_by_text("line 2", exact=False).first.wait_for(timeout=10_000)
+        page.get_by_text("line 2", exact=False).first.wait_for(timeout=1e3 * PAGE_LAG)
         time.sleep(0.3)
         assert panel.waypoints is before
         assert "4 fields, expected 14" in panel.status.content
