@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import math
-import time
 
 import numpy as np
 import pytest
@@ -106,9 +105,12 @@ def test_the_3d_canvas_shows_the_scene_and_follows_the_robot(page, live_app):  #
     before = app.controller.state
     set_number(page, "r3", 0.48 if before.shape_target[3] < 0.46 else 0.42)
     _wait_version(live_app, before.version)
-    time.sleep(1.0)  # software WebGL draws at a few frames per second
-    second = canvas_pixels(page).astype(float)
-    assert np.mean(np.any(np.abs(second - first) > 30, axis=2)) > 0.002, "the robot did not move on screen"
+
+    def moved() -> bool:  # software WebGL draws a few frames a second, fewer on a busy machine
+        second = canvas_pixels(page).astype(float)
+        return bool(np.mean(np.any(np.abs(second - first) > 30, axis=2)) > 0.002)
+
+    assert wait_until(moved, interval=0.5), "the robot did not move on screen"
 
 
 def test_two_pages_show_the_same_robot(browser, page, live_app):  # noqa: F811
