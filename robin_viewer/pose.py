@@ -109,9 +109,8 @@ def solve_pose(
     q1 = float(q1)
     if not math.isfinite(q1):
         raise ValueError(f"q1 must be finite, got {q1}")
-    # the angles that go into q unchanged are wrapped here; the others come from atan2, in [-pi, pi]
-    q1 = wrap_angle(q1)
-    ref = [0.0] * 7 if q_ref is None else [wrap_angle(v) for v in finite_tuple(q_ref, 7, "q_ref")]
+    q1 = wrap_angle(q1)  # q1 and the kept q_ref angles go into q as they are; the rest come from atan2
+    ref = (0.0,) * 7 if q_ref is None else finite_tuple(q_ref, 7, "q_ref")
     l1, l2, l3, l4 = robin.lengths
     (r00, _, r02), (r10, _, r12), (r20, _, r22) = euler_xyz_to_rows(alpha, beta, gamma)  # eq. (4): x7, z7
     x7, z7 = (r00, r10, r20), (r02, r12, r22)
@@ -152,7 +151,7 @@ def solve_pose(
         # eq. (8)
         den = (l3 * c4 + l2) ** 2 + (l3 * c3 * s4) ** 2
         if den < SINGULAR * SINGULAR:  # O5 on the q2 axis: q2 turns nothing
-            q2 = ref[1]
+            q2 = wrap_angle(ref[1])
         else:
             q2 = math.atan2(-l3 * p0 * c4 + c3 * s4 * p1 * l3 - p0 * l2, l3 * p1 * c4 + c3 * s4 * p0 * l3 + p1 * l2)
         c2, s2 = math.cos(q2), math.sin(q2)
@@ -181,7 +180,7 @@ def solve_pose(
             s6 = sk * s6_abs
             # eq. (10): S5 = R[2,3] / S6, C5 = R[1,3] / S6; only the sign of S6 matters.
             # S6 = 0: only q5 +- q7 is defined, so keep the reference q5.
-            q5 = ref[4] if s6_abs < SINGULAR else math.atan2(sk * r47_12, sk * r47_02)
+            q5 = wrap_angle(ref[4]) if s6_abs < SINGULAR else math.atan2(sk * r47_12, sk * r47_02)
             c5, s5 = math.cos(q5), math.sin(q5)
             # q7 from x7 against x6 and y6 rather than R[3, 1:2] / S6: exact as S6 -> 0
             q7 = math.atan2(-s5 * a + c5 * b, c6 * (c5 * a + s5 * b) - s6 * c)
