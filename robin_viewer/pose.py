@@ -7,6 +7,7 @@ vectorised over N poses x 8 branches. tests/test_pose.py holds them equal to 1e-
 
 from __future__ import annotations
 
+import functools
 import itertools
 import math
 from dataclasses import dataclass
@@ -23,6 +24,7 @@ if TYPE_CHECKING:
 Branch = tuple[int, int, int]
 # sol = [i j k]: i picks the sign of C3, j of S4, k of S6; 1 is +, 2 is - (ERRATA 9).
 BRANCHES: tuple[Branch, ...] = tuple(itertools.product((1, 2), repeat=3))  # type: ignore[assignment]
+_BRANCH_SET = frozenset(BRANCHES)
 _SIGN = {1: 1.0, 2: -1.0}
 
 SINGULAR = 1e-9  # |S4| or |S6| below this: eq. (7) / (10) would divide by (almost) zero
@@ -34,6 +36,7 @@ S4_SQUARED_ROUNDING = 1e-14
 OK, C4_OUT, S3_OUT = range(3)  # per pose: why no branch exists
 
 
+@functools.lru_cache(maxsize=256)  # branch subsets repeat (the operator's pick): worth not rebuilding
 def _wrists_of(branches: tuple[Branch, ...]) -> dict[tuple[int, int], tuple[int, ...]]:
     """The arm solutions (i, j) the branches need, each with its wrist signs k."""
     return {(i, j): tuple(b[2] for b in branches if b[:2] == (i, j)) for i, j in sorted({b[:2] for b in branches})}
@@ -102,7 +105,12 @@ def solve_pose(
     stretched), q5 where S6 = 0 (wrist aligned); the current joints, in the app. Default 0.
     `branches` limits the work (and the result) to those branches.
     """
-    if not branches or not set(branches) <= set(BRANCHES):
+    branches = tuple(branches)  # the same object when it is one already (BRANCHES is checked by identity)
+    try:
+        known = bool(branches) and _BRANCH_SET.issuperset(branches)
+    except TypeError:  # unhashable entries, e.g. lists: not branches either
+        known = False
+    if not known:
         raise ValueError(f"branches must be some of {BRANCHES}, got {branches!r}")
     x, y, z = finite_tuple(position, 3, "position")
     alpha, beta, gamma = finite_tuple(euler_xyz, 3, "euler_xyz")
