@@ -4,6 +4,9 @@ from __future__ import annotations
 
 import json
 import math
+import sys
+import threading
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import numpy as np
@@ -148,3 +151,31 @@ def test_joint_limits_are_reported():
     solution = Robin(limits=limits).solve_shape(CASES[0].target, q_init())
     # section 4's solution has q5 = 2.85 rad, outside [-1, 1]
     assert not solution.converged and "q5" in solution.message
+
+
+def test_threads_solving_at_once_get_what_one_thread_gets():
+    """viser calls back from a thread pool: each thread has its own pinocchio Data and Newton model."""
+    robin = Robin()
+    rng = np.random.default_rng(11)
+    q_true = rng.uniform(-math.pi, math.pi, (64, 7))
+    q_true[:, 6] = 0.0
+    problems = [(robin.shape_coordinates(q), q + rng.normal(0.0, 0.05, 7)) for q in q_true]
+    expected = [robin.solve_shape(t, q0).q for t, q0 in problems]
+    barrier = threading.Barrier(4)
+
+    def solve_all(offset: int) -> list[np.ndarray]:
+        barrier.wait()  # all four start together
+        order = problems[offset:] + problems[:offset]
+        return [robin.solve_shape(t, q0).q for t, q0 in order for _ in range(3)][::3]
+
+    interval = sys.getswitchinterval()
+    sys.setswitchinterval(1e-6)  # switch threads inside the solves, not between them
+    try:
+        with ThreadPoolExecutor(4) as pool:
+            results = list(pool.map(solve_all, (0, 16, 32, 48)))
+    finally:
+        sys.setswitchinterval(interval)
+    for offset, got in zip((0, 16, 32, 48), results):
+        want = expected[offset:] + expected[:offset]
+        for a, b in zip(got, want):
+            np.testing.assert_array_equal(a, b)
