@@ -10,14 +10,17 @@ from numpy.typing import ArrayLike, NDArray
 FloatArray = NDArray[np.float64]
 
 
+def _wrap_float(angle: float) -> float:
+    return angle if -math.pi < angle <= math.pi else math.pi - (math.pi - angle) % (2.0 * math.pi)
+
+
 def wrap_angle(angle: ArrayLike) -> FloatArray | float:
     """Wrap angles to (-pi, pi]; angles already there come back bit for bit."""
     if isinstance(angle, float):  # the solvers' scalar path: no numpy call
-        return angle if -math.pi < angle <= math.pi else math.pi - (math.pi - angle) % (2.0 * math.pi)
+        return _wrap_float(angle)
     a = np.asarray(angle, dtype=float)
     if a.ndim == 1 and a.size <= 8:  # a joint vector: a float loop beats three numpy temporaries
-        pi, turn = math.pi, 2.0 * math.pi
-        return np.array([v if -pi < v <= pi else pi - (pi - v) % turn for v in a.tolist()])
+        return np.array([_wrap_float(v) for v in a.tolist()])
     wrapped = np.where((a > -np.pi) & (a <= np.pi), a, np.pi - np.mod(np.pi - a, 2.0 * np.pi))
     return float(wrapped) if wrapped.ndim == 0 else wrapped
 

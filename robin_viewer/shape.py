@@ -238,17 +238,17 @@ def solve_shape(
     def residual_of(f: list[float]) -> list[float]:
         return [g0 - f[0], g1 - f[1], g2 - f[2], g3 - f[3], wrap_angle(g4 - f[4])]  # alpha wrapped, ERRATA 8
 
-    def done(r: list[float]) -> bool:
+    def done(r: list[float], norm: float) -> bool:
         if stop == "squared":
-            return math.hypot(*r) ** 2 < tolerance
+            return norm * norm < tolerance
         return max(map(abs, r)) <= tolerance
 
     analytic = jacobian == "analytic"
     f = newton.values(q, with_jacobian=analytic)
     r = residual_of(f)
-    norm = math.hypot(*r)  # the squared residual of the backtracking, as its root
+    norm = math.hypot(*r)  # |r|: the backtracking compares it, the report's stop squares it
     iterations = 0
-    while not done(r) and iterations < max_iterations:
+    while not done(r, norm) and iterations < max_iterations:
         iterations += 1
         g = newton.jacobian() if analytic else _finite_difference_jacobian(newton, q, f, fd_step)
         step = _newton_step(g, r)
@@ -269,7 +269,7 @@ def solve_shape(
         q, f, r, norm = q_new, f_new, r_new, norm_new
     # r3 is exact by construction (eq. 20); the others come from the iterations
     # q is the iterate with the lowest residual: it only ever decreases
-    converged = done(r)
+    converged = done(r, norm)
     abs_r = [abs(v) for v in r]
     residual = max(abs_r)
     message = ""
