@@ -17,23 +17,32 @@ def default_session_path() -> Path:
     return Path(state) / "robin-viewer" / "session.json"
 
 
-def _lengths(parser: argparse.ArgumentParser) -> None:
+# The options below sit on the main parser and again on the subcommands, so that they go either
+# before or after the subcommand. A subparser's own default would overwrite a value given before
+# it: on the subcommands they default to SUPPRESS, and the main parser's value stands.
+def _lengths(parser: argparse.ArgumentParser, subcommand: bool = False) -> None:
     parser.add_argument(
         "--lengths",
         nargs=4,
         type=float,
         metavar=("L1", "L2", "L3", "L4"),
-        default=list(REPORT_LENGTHS),
+        default=argparse.SUPPRESS if subcommand else list(REPORT_LENGTHS),
         help="link lengths in metres (default: the report's 0.4 0.3 0.3 0.3)",
     )
 
 
-def _pipe(parser: argparse.ArgumentParser) -> None:
+def _pipe(parser: argparse.ArgumentParser, subcommand: bool = False) -> None:
     parser.add_argument(
-        "--pipe-radius", type=float, default=PIPE_RADIUS, help=f"pipe radius, m (default {PIPE_RADIUS:g}, section 4)"
+        "--pipe-radius",
+        type=float,
+        default=argparse.SUPPRESS if subcommand else PIPE_RADIUS,
+        help=f"pipe radius, m (default {PIPE_RADIUS:g}, section 4)",
     )
     parser.add_argument(
-        "--weld-z", type=float, default=WELD_Z, help=f"weld ring height on the pipe axis, m (default {WELD_Z:g})"
+        "--weld-z",
+        type=float,
+        default=argparse.SUPPRESS if subcommand else WELD_Z,
+        help=f"weld ring height on the pipe axis, m (default {WELD_Z:g})",
     )
 
 
@@ -60,15 +69,15 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command")
 
     urdf = sub.add_parser("urdf", help="write urdf/robin.urdf and meshes/ for the given link lengths")
-    _lengths(urdf)
+    _lengths(urdf, subcommand=True)
     urdf.add_argument("--out", type=Path, required=True, help="output folder (gets urdf/ and meshes/)")
 
-    info = sub.add_parser("info", help="print the D-H table and the section-4 configuration")
-    _lengths(info)
+    info = sub.add_parser("info", help="print the D-H table and the reachable range of r3")
+    _lengths(info, subcommand=True)
 
     scan = sub.add_parser("scan", help="solve a weld-scan path headless and write it as a waypoint file")
-    _lengths(scan)
-    _pipe(scan)
+    _lengths(scan, subcommand=True)
+    _pipe(scan, subcommand=True)
     scan.add_argument("--from", dest="angle_from", type=float, required=True, help="first angle around the pipe, deg")
     scan.add_argument(
         "--to", dest="angle_to", type=float, required=True, help="last angle around the pipe, deg (included)"

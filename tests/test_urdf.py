@@ -150,6 +150,16 @@ def test_cli_writes_a_urdf_for_other_lengths(tmp_path: Path, capsys: pytest.Capt
     load_all_meshes(path)
 
 
+def test_cli_lengths_count_before_or_after_the_subcommand(capsys: pytest.CaptureFixture[str]) -> None:
+    lengths = [str(v) for v in OTHER_LENGTHS]
+    expected = Robin(lengths=OTHER_LENGTHS).r3_range
+    for argv in (["--lengths", *lengths, "info"], ["info", "--lengths", *lengths]):
+        assert main(argv) == 0
+        assert f"[{expected[0]:.4f}, {expected[1]:.4f}]" in capsys.readouterr().out, argv
+    assert main(["info"]) == 0
+    assert "[0.4000, 0.5000]" in capsys.readouterr().out  # the report's lengths
+
+
 def test_cli_rejects_an_output_that_is_a_file(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     blocker = tmp_path / "file"
     blocker.write_text("not a folder")
