@@ -19,6 +19,7 @@ file in the same folder, then `os.replace`), so a crash never leaves half a file
 
 from __future__ import annotations
 
+import bisect
 import csv
 import io
 import json
@@ -252,10 +253,16 @@ def dump_waypoints(
     meta_radius = _optional_number(pipe_radius, "pipe_radius", positive=True)
     meta_weld = _optional_number(weld_z, "weld_z")
     if fmt == "csv":
-        return _dump_csv(wps)
-    if fmt == "json":
-        return _dump_json(wps, robin.lengths, meta_radius, meta_weld)
-    raise ValueError(f"format is 'csv' or 'json', got {fmt!r}")
+        data = _dump_csv(wps)
+    elif fmt == "json":
+        data = _dump_json(wps, robin.lengths, meta_radius, meta_weld)
+    else:
+        raise ValueError(f"format is 'csv' or 'json', got {fmt!r}")
+    if len(data) > MAX_FILE_BYTES:  # it could not be read back: refuse it rather than write it
+        raise ValueError(
+            f"{len(wps)} waypoints make {len(data)} bytes, more than the {MAX_FILE_BYTES} a waypoint file may have"
+        )
+    return data
 
 
 def _optional_number(value: float | None, what: str, *, positive: bool = False) -> float | None:
@@ -348,14 +355,18 @@ def load_waypoints(path: str | os.PathLike[str], *, robin: Robin | None = None, 
     """Read a CSV or JSON waypoint file (by extension); see `parse_waypoints`."""
     fmt = waypoint_format(path)
     source = os.fspath(path)
+    return parse_waypoints(_read_capped(path, "waypoint file"), fmt, source=source, robin=robin, strict=strict)
+
+
+def _read_capped(path: str | os.PathLike[str], what: str) -> bytes:
+    """The file's bytes; WaypointFileError, unread, for one over MAX_FILE_BYTES (FileNotFoundError passes)."""
     size = os.stat(path).st_size
     if size > MAX_FILE_BYTES:
         raise WaypointFileError(
-            source, None, f"{size} bytes is more than the {MAX_FILE_BYTES} a waypoint file may have"
+            os.fspath(path), None, f"{size} bytes is more than the {MAX_FILE_BYTES} a {what} may have"
         )
     with open(path, "rb") as f:
-        data = f.read(MAX_FILE_BYTES + 1)
-    return parse_waypoints(data, fmt, source=source, robin=robin, strict=strict)
+        return f.read(MAX_FILE_BYTES + 1)  # one more: parse_waypoints refuses a file that grew meanwhile
 
 
 def parse_waypoints(
@@ -514,8 +525,10 @@ _DECODER = json.JSONDecoder(parse_constant=_no_constant, object_pairs_hook=_uniq
 
 
 def _parse_json(text: str, source: str) -> tuple[list[_Row], dict[str, Any]]:
-    def line_at(i: int) -> int:
-        return text.count("\n", 0, i) + 1
+    newlines = [m.start() for m in re.finditer("\n", text)]
+
+    def line_at(i: int) -> int:  # by bisection: counting from the start each time is quadratic in the file
+        return bisect.bisect_left(newlines, i) + 1
 
     def fail(i: int, problem: str) -> WaypointFileError:
         return WaypointFileError(source, line_at(i), problem)
@@ -687,16 +700,11 @@ def save_session(
 def load_session(path: str | os.PathLike[str], *, robin: Robin | None = None) -> WaypointFile:
     """The session saved at path; no file yet is an empty session. A malformed file raises
     WaypointFileError: call `set_aside(path)` before the next autosave would overwrite it."""
-    source = os.fspath(path)
     try:
-        size = os.stat(path).st_size
+        data = _read_capped(path, "session file")
     except FileNotFoundError:
         return WaypointFile((), "json")
-    if size > MAX_FILE_BYTES:
-        raise WaypointFileError(source, None, f"{size} bytes is more than the {MAX_FILE_BYTES} a session file may have")
-    with open(path, "rb") as f:
-        data = f.read(MAX_FILE_BYTES + 1)
-    return parse_waypoints(data, "json", source=source, robin=robin)
+    return parse_waypoints(data, "json", source=os.fspath(path), robin=robin)
 
 
 def set_aside(path: str | os.PathLike[str]) -> Path:

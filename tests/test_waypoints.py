@@ -326,12 +326,25 @@ def test_file_over_the_size_cap_is_refused_unread(tmp_path, monkeypatch):
 def test_failed_load_returns_nothing_of_the_good_rows(tmp_path):
     """All or nothing: 199 good rows and a bad last one give an error, not 199 waypoints."""
     path, lines = good_csv(tmp_path, n=200)
-    held = load_waypoints(path)
+    assert len(load_waypoints(path).waypoints) == 200
     lines[-1] = lines[-1].replace(",", ",x", 1)
     with pytest.raises(WaypointFileError) as info:
-        held = load_waypoints(write_text(tmp_path / "bad.csv", "\n".join(lines)))
+        load_waypoints(write_text(tmp_path / "bad.csv", "\n".join(lines)))
     assert info.value.line == 201
-    assert len(held.waypoints) == 200  # what the caller held is unchanged
+
+
+def test_a_list_too_big_to_read_back_is_not_written(tmp_path, monkeypatch):
+    """The writers keep to the readers' size cap: an autosave that could not be loaded again is refused."""
+    wps = sample_waypoints()
+    path = tmp_path / "s.json"
+    save_session(path, wps[:1])
+    kept = path.read_bytes()
+    monkeypatch.setattr(wp, "MAX_FILE_BYTES", len(kept) + 10)
+    for fmt, target in (("json", path), ("csv", tmp_path / "w.csv")):
+        with pytest.raises(ValueError, match="more than the"):
+            save_session(target, wps) if fmt == "json" else save_waypoints(target, wps)
+    assert path.read_bytes() == kept and not (tmp_path / "w.csv").exists()
+    assert len(load_session(path).waypoints) == 1
 
 
 def json_doc(tmp_path: Path) -> dict:
