@@ -70,6 +70,7 @@ def test_labels_and_units(app: RobinApp) -> None:
 def test_a_slider_change_is_one_solve_from_the_previous_joints(app: RobinApp) -> None:
     before = app.controller.state
     solves = app.controller.solves
+    quats = _scene_quaternions(app)
     _shape(app, "r3").value = 0.45
     state = app.controller.state
     target = list(before.shape_target)
@@ -78,8 +79,9 @@ def test_a_slider_change_is_one_solve_from_the_previous_joints(app: RobinApp) ->
     assert app.controller.solves == solves + 1  # the write-back of readouts triggered nothing
     assert app.settle()  # the readouts are refreshed off the solve path
     assert [h.value for h in app.controls.readouts] == [round(math.degrees(v), 2) for v in state.q]
-    # the scene's joint frames carry the new joints: link 3's rotation about its axis is q3
+    # the scene drew this state, and its joint frames turned
     assert app.commits.version == state.version
+    assert not np.allclose(_scene_quaternions(app), quats)
     assert "iterations" in app.controls.status.content
 
 

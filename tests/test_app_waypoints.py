@@ -7,12 +7,14 @@ import io
 import json
 import math
 import threading
+import time
 from pathlib import Path
 
 import numpy as np
 import pytest
 import viser
 import yourdfpy
+from browser import wait_until
 
 from robin_viewer import Robin
 from robin_viewer.app import AppOptions, Mode, RobinApp
@@ -395,9 +397,7 @@ def test_operator_input_during_playback_cancels_it_and_wins(app: RobinApp) -> No
     recorder = Recorder(app)
     panel.speed.value = 5.0  # slow: seconds to get there
     panel.go_to(0)
-    deadline = threading.Event()
-    while len(recorder.states) < 3 and not deadline.wait(0.01):
-        pass
+    assert wait_until(lambda: len(recorder.states) >= 3, 10.0), "the move never started"
     moving = app.controller.state
     r3 = round(moving.shape_target[3] + 0.005, 4)
     assert app.controller.request_shape(origin="gui", r3=r3)
@@ -407,7 +407,7 @@ def test_operator_input_during_playback_cancels_it_and_wins(app: RobinApp) -> No
     assert final.q != panel.waypoints[0].q
     assert "another input" in panel.status.content
     version = final.version
-    deadline.wait(0.3)
+    time.sleep(0.3)
     assert app.controller.state.version == version  # nothing moved after the operator
 
 
@@ -419,7 +419,7 @@ def test_stop_button_stops_and_a_new_go_to_replaces_a_running_one(app: RobinApp)
     panel.record("start")
     panel.speed.value = 5.0
     panel.go_to(0)
-    threading.Event().wait(0.2)
+    time.sleep(0.2)
     panel.stop()
     assert not panel.playing and "stopped" in panel.status.content
     stopped = app.controller.state.q
