@@ -256,7 +256,9 @@ class Robin:
         """The 8 branches (or those given) of the analytic inverse model (Algorithm 1)."""
         from robin_viewer.pose import BRANCHES, solve_pose
 
-        return solve_pose(self, position, euler_xyz, q1, q_ref=q_ref, branches=branches or BRANCHES)
+        return solve_pose(
+            self, position, euler_xyz, q1, q_ref=q_ref, branches=BRANCHES if branches is None else branches
+        )
 
     def solve_pose_batch(
         self, positions: ArrayLike, euler_xyz: ArrayLike, q1: ArrayLike

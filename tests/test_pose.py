@@ -154,7 +154,7 @@ def test_a_subset_of_branches_equals_the_full_solve():
             np.testing.assert_array_equal(part[branch], full[branch])
     far = robin.solve_pose([2.0, 0, 0], [0, 0, 0], 0.0, branches=(BRANCHES[3],))
     assert far[BRANCHES[3]] is None and "C4" in far.reasons[BRANCHES[3]]
-    for bad in (((3, 1, 1),), ([1, 1, 1],)):
+    for bad in (((3, 1, 1),), ([1, 1, 1],), ()):
         with pytest.raises(ValueError, match="branches"):
             robin.solve_pose(*pose_of(robin, q), q[0], branches=bad)
     listed = robin.solve_pose(*pose_of(robin, q), q[0], branches=[BRANCHES[5], BRANCHES[1]])  # a list will do
