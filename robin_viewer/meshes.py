@@ -241,11 +241,6 @@ def robot_parts(robin: Robin) -> tuple[Part, ...]:
     return tuple(Part(name, link, material, _mesh(prims)) for name, link, material, prims in layout)
 
 
-def robot_meshes(robin: Robin) -> dict[str, trimesh.Trimesh]:
-    """The visual meshes keyed by file name (`<part>.stl`), each in its link's frame."""
-    return {part.file_name: part.mesh for part in robot_parts(robin)}
-
-
 def stl_bytes(mesh: trimesh.Trimesh) -> bytes:
     """Binary STL (trimesh writes an all-zero header, so equal meshes give equal bytes)."""
     return bytes(trimesh.exchange.stl.export_stl(mesh))

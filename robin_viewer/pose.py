@@ -33,16 +33,11 @@ C4_ROUNDING = 1e-12  # |C4| up to 1 + this is the boundary of the workspace, not
 # carries an error of sqrt(eps), and raising S4 that little moves O5 by ~1e-14 m.
 S4_SQUARED_ROUNDING = 1e-14
 
-OK, C4_OUT, S3_OUT = range(3)  # per pose: why no branch exists
-
 
 @functools.lru_cache(maxsize=256)  # branch subsets repeat (the operator's pick): worth not rebuilding
 def _wrists_of(branches: tuple[Branch, ...]) -> dict[tuple[int, int], tuple[int, ...]]:
     """The arm solutions (i, j) the branches need, each with its wrist signs k."""
     return {(i, j): tuple(b[2] for b in branches if b[:2] == (i, j)) for i, j in sorted({b[:2] for b in branches})}
-
-
-_ALL_WRISTS = _wrists_of(BRANCHES)
 
 
 def branch_label(branch: Branch) -> str:
@@ -105,7 +100,7 @@ def solve_pose(
     stretched), q5 where S6 = 0 (wrist aligned); the current joints, in the app. Default 0.
     `branches` limits the work (and the result) to those branches.
     """
-    branches = tuple(branches)  # the same object when it is one already (BRANCHES is checked by identity)
+    branches = tuple(branches)  # hashable, for the cached wrist table
     try:
         known = bool(branches) and _BRANCH_SET.issuperset(branches)
     except TypeError:  # unhashable entries, e.g. lists: not branches either
@@ -150,7 +145,7 @@ def solve_pose(
     s4_abs = max(s4_abs, abs(s3s4))
 
     rows: dict[Branch, list[float]] = {}
-    wrists = _ALL_WRISTS if branches is BRANCHES else _wrists_of(branches)
+    wrists = _wrists_of(branches)
     for (i, j), ks in wrists.items():
         s4 = _SIGN[j] * s4_abs
         # S4 = 0: the arm is stretched and q3 turns nothing; keep the reference q3

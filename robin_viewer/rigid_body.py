@@ -36,10 +36,7 @@ class RigidBodyModel:
 
     @property
     def data(self) -> pin.Data:
-        data = getattr(self._local, "data", None)
-        if data is None:
-            data = self._local.data = self.model.createData()
-        return data
+        return self.per_thread("data", self.model.createData)
 
     def per_thread(self, name: str, make: Callable[[], T]) -> T:
         """This thread's object `name`, made once by `make` (e.g. a solver's views into `data`)."""

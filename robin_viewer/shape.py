@@ -28,7 +28,7 @@ SLACK = 1e-12  # m: a target on the boundary of the workspace, up to rounding, i
 
 @dataclass(frozen=True)
 class ShapeSolution:
-    """Result of Algorithm 3. `residual` is the max-abs error over x, y, z, r3, r5, alpha."""
+    """Result of Algorithm 3. `residual` is the max-abs error over x, y, z, r5, alpha (r3 is exact, eq. 20)."""
 
     q: FloatArray
     iterations: int
@@ -94,6 +94,7 @@ class _NewtonModel:
         placement = self.data.oMi[7]
         self._o5_view, self._z7_view = placement.translation, placement.rotation[:, 2]
         self._j_world = self.data.J
+        self._jacobian_is_current = False
 
     def values(self, q: FloatArray, with_jacobian: bool = False) -> list[float]:
         """x, y, z, r5, alpha at q; with_jacobian also keeps what `jacobian` needs at this q."""
@@ -224,11 +225,11 @@ def solve_shape(
     e = r^T r < tolerance). Raises Unreachable for targets outside the workspace.
     """
     x = check_shape_target(robin, target)
-    q0 = np.asarray(q_init, dtype=float)
-    if q0.shape not in ((6,), (7,)) or not math.isfinite(q0.sum()):
-        raise ValueError(f"q_init must be 6 or 7 finite joint angles, got {q0.tolist()}")
-    q = np.zeros(7)  # q7 = 0 (Algorithm 3)
-    q[:6] = q0[:6]
+    try:
+        q = joint_vector(q_init)
+    except ValueError as exc:
+        raise ValueError(f"q_init: {exc}") from None
+    q[6] = 0.0  # Algorithm 3
     q[1] = q2_from_r3(robin, x[3], q[1])
     newton = robin.rigid_body.per_thread("newton", lambda: _NewtonModel(robin))
     goal = [x[i] for i in _NEWTON_ROWS]
