@@ -99,6 +99,14 @@ def joint_vector(q: ArrayLike) -> FloatArray:
     return arr
 
 
+def joint_angles(q: ArrayLike, what: str) -> FloatArray:
+    """q as exactly 7 finite joint angles (a copy), or a ValueError that names `what`."""
+    arr = np.array(q, dtype=float)
+    if arr.shape != (N_JOINTS,) or not all(map(math.isfinite, arr.tolist())):
+        raise ValueError(f"{what} must be 7 finite joint angles, got {q!r}")
+    return arr
+
+
 def joint_batch(q: ArrayLike) -> FloatArray:
     """(N, 7) joint vectors, checked like `joint_vector`."""
     arr = np.asarray(q, dtype=float)

@@ -288,9 +288,9 @@ def solve_scan(
         diff = shape_coordinates_batch(robin, q[solved]) - targets[solved]
         diff[:, 5] = wrap_angle(diff[:, 5])
         error[solved] = np.max(np.abs(diff), axis=1)
-    for i in np.flatnonzero(solved & ~(error <= VERIFY_TOLERANCE)):
-        status[i] = ("verification", f"FK misses the target by {error[i]:.3g} (tolerance {VERIFY_TOLERANCE:g})")
     reached = solved & (error <= VERIFY_TOLERANCE)
+    for i in np.flatnonzero(solved & ~reached):
+        status[i] = ("verification", f"FK misses the target by {error[i]:.3g} (tolerance {VERIFY_TOLERANCE:g})")
 
     joint_step, moves = continuity(q, reached, path.row, spec.joint_step_limit)
     ok = reached.copy()

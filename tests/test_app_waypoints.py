@@ -455,7 +455,7 @@ def test_ghost_meshes_are_the_robot_posed_by_yourdfpy(app: RobinApp) -> None:
             continue  # the ring does not move with q
         t = urdf.scene.graph.get(name)[0]
         expected.append(np.asarray(mesh.vertices) @ t[:3, :3].T + t[:3, 3])
-    got = model.vertices(q)
+    got = model.vertices(app.robin.frames(q))
     want = np.concatenate(expected)
     # the same point sets (STL stores float32, and loading it merges duplicate vertices)
     d = np.linalg.norm(got[:, None, :] - want[None, :, :], axis=2)

@@ -12,12 +12,13 @@ from pathlib import Path
 import numpy as np
 import viser
 
-from robin_viewer.app.clearance import Clearance, body_clearance
+from robin_viewer.app.clearance import BODY_LINKS, PROBE_LINK, Clearance, body_clearance
 from robin_viewer.app.controller import Controller, Mode, RobotState
 from robin_viewer.app.controls import Controls, StateView
 from robin_viewer.app.scene import RobotScene
 from robin_viewer.app.waypoint_panel import WaypointPanel
 from robin_viewer.geometry import matrix_to_euler_xyz
+from robin_viewer.meshes import Sizes
 from robin_viewer.model import REPORT_LENGTHS, Robin
 from robin_viewer.section4 import PIPE_RADIUS, WELD_Z, q_init
 from robin_viewer.urdf import robot_files
@@ -97,13 +98,8 @@ class RobinApp:
 
     def _body_radii(self) -> dict[str, float]:
         """Tube radius of the body links; 0 for the probe link, whose tip touches the pipe by design."""
-        try:
-            from robin_viewer.meshes import Sizes
-
-            tube = Sizes.of(self.robin).tube
-        except (ImportError, AttributeError):
-            tube = 0.0
-        return {"link3": tube, "link5": tube, "link7": 0.0}
+        tube = Sizes.of(self.robin).tube
+        return {link: 0.0 if link == PROBE_LINK else tube for link in BODY_LINKS}
 
     def _show(self, state: RobotState) -> None:
         q = state.q
@@ -123,7 +119,7 @@ class RobinApp:
         else:
             target, ok = view.position, True
         with self.server.atomic():
-            self.scene.show(q, target, ok, view.clearance)
+            self.scene.show(q, frames, target, ok, view.clearance)
             self.controls.show(view)
         self.clearance = view.clearance
         with self.commits.cond:

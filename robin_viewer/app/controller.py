@@ -25,8 +25,8 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 from numpy.typing import ArrayLike
 
-from robin_viewer.geometry import matrix_to_euler_xyz, rotation_error, wrap_angle
-from robin_viewer.model import Robin, Unreachable
+from robin_viewer.geometry import euler_xyz_to_matrix, matrix_to_euler_xyz, rotation_error, wrap_angle
+from robin_viewer.model import Robin, Unreachable, joint_angles
 from robin_viewer.pose import BRANCHES, Branch, PoseTarget, branch_label
 from robin_viewer.shape import SHAPE_NAMES
 
@@ -115,8 +115,6 @@ def shape_error(robin: Robin, q: ArrayLike, target: ArrayLike, achieved: np.ndar
 
 def pose_error(robin: Robin, q: ArrayLike, target: PoseTarget) -> tuple[float, float]:
     """Position (m) and rotation (rad) error of FK(q) against a pose target."""
-    from robin_viewer.geometry import euler_xyz_to_matrix
-
     t = robin.forward(q)
     return (
         float(np.max(np.abs(t[:3, 3] - np.asarray(target.position)))),
@@ -130,10 +128,15 @@ def pose_of(robin: Robin, q: ArrayLike) -> tuple[tuple[float, float, float], tup
     return _tuple(t[:3, 3]), _tuple(matrix_to_euler_xyz(t[:3, :3]))  # type: ignore[return-value]
 
 
-def matching_branch(robin: Robin, q: ArrayLike) -> tuple[Branch, float, tuple[Branch, ...]]:
-    """The branch of Algorithm 1 that reproduces q, its max joint distance, and the reachable branches."""
+def matching_branch(
+    robin: Robin, q: ArrayLike, pose: tuple[tuple[float, ...], tuple[float, ...]] | None = None
+) -> tuple[Branch, float, tuple[Branch, ...]]:
+    """The branch of Algorithm 1 that reproduces q, its max joint distance, and the reachable branches.
+
+    `pose`: q's `pose_of`, where the caller has it already.
+    """
     qv = np.asarray(q, dtype=float)
-    position, euler = pose_of(robin, qv)
+    position, euler = pose_of(robin, qv) if pose is None else pose
     sols = robin.solve_pose(position, euler, qv[0], q_ref=qv)
     reachable = tuple(b for b in BRANCHES if sols[b] is not None)
     best, best_d = BRANCHES[0], math.inf
@@ -150,9 +153,7 @@ class Controller:
     def __init__(
         self, robin: Robin, q_start: ArrayLike, presets: Mapping[str, Callable[[Robin], np.ndarray]] | None = None
     ) -> None:
-        q = np.asarray(q_start, dtype=float)
-        if q.shape != (7,) or not np.all(np.isfinite(q)):
-            raise ValueError(f"q_start must be 7 finite joint angles, got {q_start!r}")
+        q = joint_angles(q_start, "q_start")
         self.robin = robin
         self._lock = threading.Lock()  # guards _state and _pending
         self._solve_lock = threading.Lock()  # one drainer at a time
@@ -322,9 +323,7 @@ class Controller:
         The current mode stays; its target is loaded from the new joints. A target that
         cannot be reached leaves the robot where it is.
         """
-        q0 = np.asarray(q_from, dtype=float)
-        if q0.shape != (7,) or not np.all(np.isfinite(q0)):
-            raise ValueError(f"preset {name!r}: q_from must be 7 finite joint angles, got {q_from!r}")
+        q0 = joint_angles(q_from, f"preset {name!r}: q_from")
 
         def command(state: RobotState) -> RobotState:
             q, text = q0, f"preset {name}"
@@ -363,9 +362,7 @@ class Controller:
         meanwhile (the operator's input) wins. Returns the version committed, or None: not moved
         (another commit came first; or q breaks a limit or its FK is not finite, said in the status).
         """
-        qv = np.asarray(q, dtype=float)
-        if qv.shape != (7,) or not np.all(np.isfinite(qv)):
-            raise ValueError(f"go_to: q must be 7 finite joint angles, got {q!r}")
+        qv = joint_angles(q, "go_to: q")
         moved: list[int] = []
 
         def command(state: RobotState) -> RobotState:
@@ -435,7 +432,7 @@ class Controller:
         what = ", ".join(changed)
         try:
             sol = robin.solve_shape(target, state.q)
-            q, iterations, residual, converged = sol.q, sol.iterations, sol.residual, sol.converged
+            q, iterations, converged = sol.q, sol.iterations, sol.converged  # the residual is re-measured below
             if not converged:
                 q, iterations, converged = self._continuation(state.q, target, q, iterations)
         except Unreachable as exc:
@@ -542,7 +539,7 @@ class Controller:
         """state in `mode`, every target loaded from state.q (the robot does not move)."""
         q = state.q
         position, euler = pose_of(self.robin, q)
-        branch, distance, reachable = matching_branch(self.robin, q)
+        branch, distance, reachable = matching_branch(self.robin, q, (position, euler))
         if mode == Mode.POSE:
             status = replace(status, text=status.text + f", branch {branch_label(branch)}")
             if distance > FK_TOLERANCE:

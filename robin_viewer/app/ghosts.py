@@ -15,10 +15,9 @@ from dataclasses import dataclass
 
 import numpy as np
 import viser
-from numpy.typing import ArrayLike
 
 from robin_viewer.meshes import robot_parts
-from robin_viewer.model import Robin
+from robin_viewer.model import Robin, joint_angles
 from robin_viewer.urdf import LINKS
 
 ROOT = "/ghosts"
@@ -55,7 +54,6 @@ class GhostModel:
     """The arm's moving visual parts, ready to be placed at any q (no viser here)."""
 
     def __init__(self, robin: Robin) -> None:
-        self.robin = robin
         parts = [p for p in robot_parts(robin) if p.link != "base"]
         self.links = np.array([LINKS.index(p.link) for p in parts])  # k of F_k for each part
         self._vertices = [np.asarray(p.mesh.vertices, dtype=float) for p in parts]
@@ -65,9 +63,8 @@ class GhostModel:
             offset += len(p.mesh.vertices)
         self.faces = np.concatenate(faces).astype(np.int32)
 
-    def vertices(self, q: ArrayLike) -> np.ndarray:
-        """All parts' vertices in F0 at q: v0 = R_k^0 v + O_k^0 for a part on link k."""
-        frames = self.robin.frames(q)
+    def vertices(self, frames: np.ndarray) -> np.ndarray:
+        """All parts' vertices in F0 for `robin.frames(q)`: v0 = R_k^0 v + O_k^0 for a part on link k."""
         out = [v @ frames[k, :3, :3].T + frames[k, :3, 3] for k, v in zip(self.links, self._vertices)]
         return np.concatenate(out)
 
@@ -104,13 +101,11 @@ class GhostLayer:
             raise ValueError(f"at most {MAX_GHOSTS} ghosts at once, got {len(ghosts)}")
         meshes = []
         for g in ghosts:  # everything computed before the scene changes: a bad q changes nothing
-            q = np.asarray(g.q, dtype=float)
-            if q.shape != (7,) or not np.all(np.isfinite(q)):
-                raise ValueError(f"ghost {g.label!r}: q must be 7 finite joint angles, got {g.q!r}")
+            q = joint_angles(g.q, f"ghost {g.label!r}: q")
             frames = self.robin.frames(q)
             if not np.all(np.isfinite(frames)):
                 raise ValueError(f"ghost {g.label!r}: FK is not finite")
-            meshes.append((self.model.vertices(q), frames[:, :3, 3]))
+            meshes.append((self.model.vertices(frames), frames[:, :3, 3]))
         anchor = label_anchor([origins for _, origins in meshes])
         scene = self.server.scene
         with self._lock, self.server.atomic():

@@ -14,7 +14,7 @@ import yourdfpy
 from viser import _messages
 from viser.extras import ViserUrdf
 
-from robin_viewer.app.clearance import Clearance
+from robin_viewer.app.clearance import BODY_LINKS, Clearance
 from robin_viewer.model import Robin
 
 ROOT = "/robin"
@@ -202,7 +202,7 @@ class RobotScene:
         self.frame_labels = [scene.add_label(f"/frames/F{i}/label", f"F{i}", visible=False) for i in range(8)]
         self._frames_visible = False
         self.warnings: dict[str, viser.SceneNodeHandle] = {}
-        for link in ("link3", "link5", "link7"):
+        for link in BODY_LINKS:
             node, meshes = self.robot.link_node(link), self.robot.link_meshes(link)
             if node is None or not meshes:
                 continue
@@ -250,19 +250,25 @@ class RobotScene:
     def show_frames(self, visible: bool, q: tuple[float, ...]) -> None:
         self._frames_visible = visible
         if visible:
-            self._pose_frames(q)
+            self._pose_frames(self.robin.frames(q))
         for handle in (*self.frames, *self.frame_labels):
             handle.visible = visible
 
-    def _pose_frames(self, q: tuple[float, ...]) -> None:
-        for handle, t in zip(self.frames, self.robin.frames(q)):
+    def _pose_frames(self, frames: np.ndarray) -> None:
+        for handle, t in zip(self.frames, frames):
             handle.position = t[:3, 3]
             handle.wxyz = matrix_to_wxyz(t[:3, :3])
 
     def show(
-        self, q: tuple[float, ...], target_position: tuple[float, ...], target_ok: bool, clearance: Clearance
+        self,
+        q: tuple[float, ...],
+        frames: np.ndarray,
+        target_position: tuple[float, ...],
+        target_ok: bool,
+        clearance: Clearance,
     ) -> None:
-        """Pose the robot at q (finite, FK-confirmed by the controller) and the marker at the target."""
+        """Pose the robot at q (finite, FK-confirmed by the controller; `frames` its T_0^0 .. T_7^0)
+        and the marker at the target."""
         self.robot.pose(q)
         if target_position != self._target_shown:
             self._target_shown = target_position
@@ -275,4 +281,4 @@ class RobotScene:
         for link, handle in self.warnings.items():
             handle.visible = link in inside  # viser sends nothing when unchanged
         if self._frames_visible:
-            self._pose_frames(q)
+            self._pose_frames(frames)

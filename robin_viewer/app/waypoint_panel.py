@@ -315,11 +315,14 @@ class WaypointPanel:
             wps = []
         else:
             wps, fixed = consistent(self.robin, loaded.waypoints)
-            if loaded.warnings:
-                notice = (
+            if loaded.warnings:  # a target mismatch (then fixed) or other link lengths
+                head = (
                     f"{len(fixed)} saved waypoint(s) did not reproduce their targets; the targets were "
-                    "recomputed from the joints:\n" + "\n".join(loaded.warnings[:5])
+                    "recomputed from the joints"
+                    if fixed
+                    else "the session file was loaded with warnings"
                 )
+                notice = f"{head}:\n" + "\n".join(loaded.warnings[:5])
         with self._lock:
             self._waypoints = tuple(wps)
             self._refresh(None)
@@ -395,11 +398,13 @@ class WaypointPanel:
         replace = self.load_as.value == LOAD_REPLACE
         error = self.add(wps, replace=replace)
         text = f"imported {len(wps)} waypoints from {Path(name).name} ({'replacing' if replace else 'appended to'} the list)"
-        if loaded.warnings:
-            warning = (
-                f"{text}; {len(fixed)} did not reproduce their stored targets (targets recomputed from the joints):\n"
-                + "\n".join(loaded.warnings[:5])
+        if loaded.warnings:  # a target mismatch (then fixed) or other link lengths
+            head = (
+                f"{text}; {len(fixed)} did not reproduce their stored targets (targets recomputed from the joints)"
+                if fixed
+                else text
             )
+            warning = f"{head}:\n" + "\n".join(loaded.warnings[:5])
             self._say(client, warning if error is None else f"{warning}\n{error}", ok=False, title="Import: warnings")
         else:
             self._report(client, text, error)
@@ -531,10 +536,13 @@ class WaypointPanel:
         """Remove the ghosts and the drawn scan path."""
         self.ghosts.clear()
         with self.server.atomic():
-            for node in self._path_nodes:
-                node.remove()
-            self._path_nodes = []
+            self._remove_path()
         self.overlay_text.content = ""
+
+    def _remove_path(self) -> None:
+        for node in self._path_nodes:
+            node.remove()
+        self._path_nodes = []
 
     def save_png(self, client: viser.ClientHandle | None) -> bytes | None:
         """The tab's current view as robin.png, sent to it as a download."""
@@ -638,8 +646,7 @@ class WaypointPanel:
         colours = np.where(result.ok[:, None], PATH_OK, PATH_BAD).astype(np.uint8)
         scene = self.server.scene
         with self.server.atomic():
-            for node in self._path_nodes:
-                node.remove()
+            self._remove_path()
             self._path_nodes = [
                 scene.add_point_cloud("/scan/points", p, colours, point_size=0.006, point_shape="circle")
             ]
