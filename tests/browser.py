@@ -103,13 +103,19 @@ def live_app() -> Iterator[LiveApp]:
         live.stop()
 
 
-def open_page(browser: object, live: LiveApp, settle: float = 3.5):  # type: ignore[no-untyped-def]
+def open_page(  # type: ignore[no-untyped-def]
+    browser: object,
+    live: LiveApp,
+    settle: float = 3.5,
+    viewport: dict[str, int] = VIEWPORT,
+    timeout: float = PAGE_LAG,
+):
     """A new page on the app, connected (icon in the page, client on the server) and settled:
-    software WebGL stalls once, ~2-3 s after connecting."""
+    software WebGL stalls once, ~2-3 s after connecting. `timeout` (s) for the page to connect."""
     before = len(live.clients)
-    page = browser.new_page(viewport=VIEWPORT)  # type: ignore[attr-defined]
+    page = browser.new_page(viewport=viewport)  # type: ignore[attr-defined]
     page.goto(live.url)
-    page.wait_for_selector("svg.tabler-icon-cloud-check", timeout=1e3 * PAGE_LAG)
+    page.wait_for_selector("svg.tabler-icon-cloud-check", timeout=1e3 * timeout)
     assert wait_until(lambda: len(live.clients) > before), "the server never saw the client connect"
     time.sleep(settle)
     return page

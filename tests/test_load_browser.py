@@ -31,7 +31,7 @@ import math
 import threading
 import time
 import tracemalloc
-from collections.abc import Callable, Iterator, Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import msgspec
@@ -43,6 +43,8 @@ from browser import (
     LiveApp,
     browser,  # noqa: F401 (fixture)
     input_id,
+    live_app,  # noqa: F401 (fixture)
+    open_page,
     read_number,
     wait_until,
 )
@@ -94,16 +96,6 @@ FLOOD_JS = """(messages) => {
     for (const b of bytes) { stamps.push(performance.timeOrigin + performance.now()); window.__socket.send(b); }
     return stamps;
 }"""
-
-
-def open_page(chromium, live: LiveApp):  # type: ignore[no-untyped-def]
-    """A page on the app, connected (icon in the page, client on the server)."""
-    before = len(live.clients)
-    page = chromium.new_page(viewport=VIEWPORT)
-    page.goto(live.url)
-    page.wait_for_selector("svg.tabler-icon-cloud-check", timeout=1e3 * 2 * WAIT)
-    assert wait_until(lambda: len(live.clients) > before, WAIT), "the server never saw the page connect"
-    return page
 
 
 def wire(message: viser_messages.Message) -> str:
@@ -339,12 +331,8 @@ def flood(page, live: LiveApp, log: CommitLog, slider: Slider, values: list[floa
 
 # -- fixtures ------------------------------------------------------------------------
 @pytest.fixture(scope="module")
-def live() -> Iterator[LiveApp]:
-    app = LiveApp()
-    try:
-        yield app
-    finally:
-        app.stop()
+def live(live_app: LiveApp) -> LiveApp:  # noqa: F811 (browser's fixture, by this module's short name)
+    return live_app
 
 
 @pytest.fixture(scope="module")
@@ -354,8 +342,8 @@ def log(live: LiveApp) -> CommitLog:
 
 @pytest.fixture(scope="module")
 def pages(browser, live):  # noqa: F811
-    first = open_page(browser, live)
-    second = open_page(browser, live)
+    first = open_page(browser, live, settle=0.0, viewport=VIEWPORT, timeout=2 * WAIT)
+    second = open_page(browser, live, settle=0.0, viewport=VIEWPORT, timeout=2 * WAIT)
     yield first, second
     second.close()
     first.close()
