@@ -11,6 +11,7 @@ import math
 
 import numpy as np
 import pytest
+from angles import angle_gap
 
 from robin_viewer import BRANCHES, Robin
 from robin_viewer.geometry import matrix_to_euler_xyz
@@ -18,11 +19,6 @@ from robin_viewer.geometry import matrix_to_euler_xyz
 TOL = 1e-12
 GEOMETRIES = [(0.4, 0.3, 0.3, 0.3), (0.5, 0.25, 0.35, 0.2), (0.05, 1.0, 0.07, 0.6)]
 LIMITS = [(-math.pi, math.pi), (-1.2, 1.2), (-math.pi, math.pi), (0.1, 2.8), (-2.0, 2.0), (-math.pi, 0.0), (-1.0, 3.0)]
-
-
-def angle_gap(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """|a - b| modulo 2 pi: pi and -pi are the same joint angle."""
-    return np.abs((a - b + math.pi) % (2.0 * math.pi) - math.pi)
 
 
 def mixed_poses(robin: Robin, rng: np.random.Generator, n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

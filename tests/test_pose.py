@@ -6,6 +6,7 @@ import math
 
 import numpy as np
 import pytest
+from angles import angle_distance
 
 from robin_viewer import BRANCHES, Robin
 from robin_viewer.geometry import matrix_to_euler_xyz, rotation_error
@@ -22,10 +23,6 @@ def assert_reproduces(robin: Robin, q: np.ndarray, t: np.ndarray, tol: float = 1
     t2 = robin.forward(q)
     assert np.max(np.abs(t2[:3, 3] - t[:3, 3])) < tol
     assert rotation_error(t2[:3, :3], t[:3, :3]) < tol
-
-
-def angle_distance(a: np.ndarray, b: np.ndarray) -> float:
-    return float(np.max(np.abs((a - b + math.pi) % (2 * math.pi) - math.pi)))
 
 
 @pytest.mark.parametrize("lengths", [(0.4, 0.3, 0.3, 0.3), (0.5, 0.25, 0.35, 0.2)])

@@ -14,6 +14,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from angles import angle_distance
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
@@ -55,10 +56,6 @@ def assert_sound(robin: Robin, solutions, position: np.ndarray, rotation: np.nda
         assert max(gap) < POSE_TOL, (branch, q, gap)
         found.append(q)
     return found
-
-
-def angle_distance(a: np.ndarray, b: np.ndarray) -> float:
-    return float(np.max(np.abs(wrap_angle(np.asarray(a) - np.asarray(b)))))
 
 
 def assert_batch_agrees(robin: Robin, position: np.ndarray, euler: np.ndarray, q1: float, solutions) -> None:

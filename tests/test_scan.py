@@ -11,6 +11,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from angles import wrapped
 
 from robin_viewer import Robin
 from robin_viewer.cli import main
@@ -27,10 +28,6 @@ REPO = Path(__file__).resolve().parents[1]
 ROBIN = Robin()
 WELD_Z = 0.5612
 RADIUS = 0.36
-
-
-def wrapped(a):
-    return (np.asarray(a) + math.pi) % (2 * math.pi) - math.pi
 
 
 def assert_on_path(robin: Robin, result, tol: float = 1e-9) -> None:

@@ -11,6 +11,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from angles import wrapped
 
 from robin_viewer import Robin, Unreachable
 from robin_viewer.section4 import CASES, END_EFFECTOR, Q_INIT_PRINTED, q_init
@@ -22,7 +23,7 @@ SHARED_DATA = Path(__file__).resolve().parents[1].parent / "shared" / "data" / "
 def shape_error(robin: Robin, q: np.ndarray, target) -> float:
     x = robin.shape_coordinates(q)
     err = np.abs(x - np.asarray(target))
-    err[5] = abs((x[5] - target[5] + math.pi) % (2 * math.pi) - math.pi)
+    err[5] = abs(wrapped(x[5] - target[5]))
     return float(err.max())
 
 
@@ -126,7 +127,7 @@ def test_no_convergence_returns_the_best_finite_q():
 
     def squared_error(q):
         r = robin.shape_coordinates(q) - target
-        r[5] = (r[5] + math.pi) % (2 * math.pi) - math.pi
+        r[5] = wrapped(r[5])
         return float(r @ r)
 
     solution = robin.solve_shape(target, q_init(), max_iterations=1)
