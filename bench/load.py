@@ -253,8 +253,8 @@ def report(events: int, probes: int) -> str:
         with sync_playwright() as p:
             browser = p.chromium.launch(executable_path=path, headless=True, args=CHROMIUM_ARGS)
             try:
-                first = scenario.open_page(browser, live)
-                second = scenario.open_page(browser, live)
+                first = scenario.load_page(browser, live)
+                second = scenario.load_page(browser, live)
                 settled = all([smooth(first), smooth(second)])
                 for page in (first, second):
                     page.evaluate(SEND_HOOK_JS)

@@ -98,6 +98,11 @@ FLOOD_JS = """(messages) => {
 }"""
 
 
+def load_page(chromium, live: LiveApp):  # type: ignore[no-untyped-def]
+    """A small page on the app, connected, not waited on further (bench/load.py opens these too)."""
+    return open_page(chromium, live, settle=0.0, viewport=VIEWPORT, timeout=2 * WAIT)
+
+
 def wire(message: viser_messages.Message) -> str:
     """viser's wire format (msgpack of the message's fields and its type), base64 for the page."""
     return base64.b64encode(msgspec.msgpack.encode(message.as_serializable_dict())).decode()
@@ -342,8 +347,8 @@ def log(live: LiveApp) -> CommitLog:
 
 @pytest.fixture(scope="module")
 def pages(browser, live):  # noqa: F811
-    first = open_page(browser, live, settle=0.0, viewport=VIEWPORT, timeout=2 * WAIT)
-    second = open_page(browser, live, settle=0.0, viewport=VIEWPORT, timeout=2 * WAIT)
+    first = load_page(browser, live)
+    second = load_page(browser, live)
     yield first, second
     second.close()
     first.close()
