@@ -27,20 +27,12 @@ import viser
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "tests"))
 
+from common import percentiles
+
 from robin_viewer.app import AppOptions, RobinApp
 from robin_viewer.app.controller import Controller
 from robin_viewer.section4 import q_init
-
-
-def percentiles(ms: list[float]) -> dict[str, float]:
-    a = np.asarray(ms)
-    return {
-        "n": len(a),
-        "p50": float(np.percentile(a, 50)),
-        "p95": float(np.percentile(a, 95)),
-        "p99": float(np.percentile(a, 99)),
-        "max": float(a.max()),
-    }
+from robin_viewer.shape import SHAPE_NAMES
 
 
 def table(title: str, rows: list[tuple[str, dict[str, float]]], baseline: str | None = None) -> None:
@@ -70,7 +62,7 @@ def sweeps(app: RobinApp) -> list[tuple[str, float]]:
         values = [round(lo + k * step, 4) for k in range(n + 1)]
         out += [(name, v) for v in values + values[::-1]]
         # back to the start value so the next sweep starts from section 4
-        index = ("x", "y", "z", "r3", "r5", "alpha").index(name)
+        index = SHAPE_NAMES.index(name)
         out.append((name, round(math.degrees(t[index]), 1) if name == "alpha" else round(t[index], 3)))
     return out
 
@@ -97,9 +89,10 @@ def server_side(events: int) -> None:
         states = []
         for name, value in plan:
             t = list(controller.state.shape_target)
-            t[("x", "y", "z", "r3", "r5", "alpha").index(name)] = math.radians(value) if name == "alpha" else value
+            index = SHAPE_NAMES.index(name)
+            t[index] = math.radians(value) if name == "alpha" else value
             states.append((t, controller.state.q))
-            controller.request_shape(**{name: t[("x", "y", "z", "r3", "r5", "alpha").index(name)]})
+            controller.request_shape(**{name: t[index]})
         for target, q in states:
             t0 = time.perf_counter()
             app.robin.solve_shape(target, q)

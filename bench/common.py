@@ -70,6 +70,18 @@ def time_each(call: Callable[..., Any], inputs: Sequence[tuple[Any, ...]], warmu
     return Timed(results, micros)
 
 
+def percentiles(values: Sequence[float], scale: float = 1.0) -> dict[str, float]:
+    """n, p50, p95, p99 and max of `values` times `scale` (1e3: seconds to milliseconds)."""
+    a = scale * np.asarray(values, dtype=float)
+    return {
+        "n": len(a),
+        "p50": float(np.percentile(a, 50)),
+        "p95": float(np.percentile(a, 95)),
+        "p99": float(np.percentile(a, 99)),
+        "max": float(a.max()),
+    }
+
+
 def markdown_table(headers: Sequence[str], rows: Iterable[Sequence[object]]) -> str:
     lines = ["| " + " | ".join(headers) + " |", "|" + "|".join(" --- " for _ in headers) + "|"]
     lines += ["| " + " | ".join(str(v) for v in row) + " |" for row in rows]

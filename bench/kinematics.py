@@ -27,7 +27,6 @@ from robin_viewer.shape import q2_from_r3
 
 REPORT = {"jacobian": "finite_difference", "stop": "squared", "tolerance": 1e-4}
 REPORT_TIGHT = {"jacobian": "finite_difference"}
-PROJECT: dict[str, object] = {}
 
 
 @dataclass(frozen=True)

@@ -32,8 +32,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import common  # puts the checkout on sys.path
-import numpy as np
-from common import machine, markdown_table, replace_section, versions
+from common import machine, markdown_table, percentiles, replace_section, versions
 
 sys.path.insert(0, str(common.REPO / "tests"))
 
@@ -115,16 +114,6 @@ class QueueSampler:
     def __exit__(self, *exc: object) -> None:
         self._stop.set()
         self._thread.join()
-
-
-def ms(values: Sequence[float]) -> dict[str, float]:
-    a = 1e3 * np.asarray(values, dtype=float)
-    return {
-        "n": float(len(a)),
-        "p50": float(np.percentile(a, 50)),
-        "p95": float(np.percentile(a, 95)),
-        "max": float(a.max()),
-    }
 
 
 def answered(stream: scenario.Stream, commits: list[scenario.Commit], log: scenario.CommitLog, skew: float):  # type: ignore[no-untyped-def]
@@ -222,9 +211,9 @@ def measure(name: str, live: LiveApp, log: scenario.CommitLog, skew: float, run,
     return Measured(
         name,
         burst,
-        ms(every),
-        ms(page) if pages else None,
-        ms(server),
+        percentiles(every, 1e3),
+        percentiles(page, 1e3) if pages else None,
+        percentiles(server, 1e3),
         1e3 * (log.wall(burst.done) - last),
         sampler.most,
         (rss0, rss1),
@@ -300,7 +289,7 @@ def report(events: int, probes: int) -> str:
     finally:
         live.stop()
     elapsed = time.perf_counter() - started
-    base, loaded = ms(idle), ms(after)
+    base, loaded = percentiles(idle, 1e3), percentiles(after, 1e3)
     verdict = "met" if loaded["p95"] <= TARGET_MS else "NOT met"
     singles = markdown_table(
         ("single r3 input, one every 0.25 s", "n", "p50 ms", "p95 ms", "max ms", "p50 vs before"),

@@ -31,6 +31,7 @@ import common  # noqa: F401  (puts the checkout on sys.path)
 import numpy as np
 import pinocchio as pin
 from common import Timed, fmt_ratio, fmt_sci, fmt_us, machine, markdown_table, replace_section, time_each, versions
+from kinematics import REPORT, REPORT_TIGHT, algorithm3_as_printed
 
 from robin_viewer import Robin, Unreachable
 from robin_viewer.geometry import matrix_to_euler_xyz, rotation_error, wrap_angle
@@ -428,8 +429,6 @@ def pose_table(robin: Robin, targets: PoseTargets) -> tuple[str, list[str], dict
 
 
 # -- shape coordinates (Algorithm 3) ---------------------------------------------------
-REPORT_LOOSE = {"jacobian": "finite_difference", "stop": "squared", "tolerance": 1e-4}
-REPORT_TIGHT = {"jacobian": "finite_difference", "tolerance": 1e-10}
 AS_PRINTED_LOOSE, AS_PRINTED_TIGHT = "report as printed, e < 1e-4", "report as printed, e < 1e-20"
 FD_LOOSE, FD_TIGHT = "solve_shape, FD G, e < 1e-4", "solve_shape, FD G, max-abs <= 1e-10"
 ANALYTIC = "solve_shape, analytic G, max-abs <= 1e-10 (project)"
@@ -442,18 +441,13 @@ def shape_methods(robin: Robin) -> dict[str, Callable[[np.ndarray, np.ndarray], 
     one-step finite differences, gain 1, no line search), the baseline the lead's bench uses;
     e < 1e-20 is |r| < 1e-10. The FD rows are the project's solver with the report's Jacobian.
     """
-    methods: dict[str, Callable[[np.ndarray, np.ndarray], Any]] = {}
-    try:
-        from kinematics import algorithm3_as_printed
-    except ImportError:  # bench/kinematics.py is another file's business; run without it
-        pass
-    else:
-        methods[AS_PRINTED_LOOSE] = lambda t, q0: algorithm3_as_printed(robin, t, q0)
-        methods[AS_PRINTED_TIGHT] = lambda t, q0: algorithm3_as_printed(robin, t, q0, e_max=1e-20)
-    methods[FD_LOOSE] = lambda t, q0: robin.solve_shape(t, q0, **REPORT_LOOSE)
-    methods[FD_TIGHT] = lambda t, q0: robin.solve_shape(t, q0, **REPORT_TIGHT)
-    methods[ANALYTIC] = lambda t, q0: robin.solve_shape(t, q0)
-    return methods
+    return {
+        AS_PRINTED_LOOSE: lambda t, q0: algorithm3_as_printed(robin, t, q0),
+        AS_PRINTED_TIGHT: lambda t, q0: algorithm3_as_printed(robin, t, q0, e_max=1e-20),
+        FD_LOOSE: lambda t, q0: robin.solve_shape(t, q0, **REPORT),
+        FD_TIGHT: lambda t, q0: robin.solve_shape(t, q0, **REPORT_TIGHT),  # the default tolerance, 1e-10
+        ANALYTIC: lambda t, q0: robin.solve_shape(t, q0),
+    }
 
 
 SHAPE_HEADERS = (
@@ -587,8 +581,6 @@ def shape_table(robin: Robin, n: int, rng: np.random.Generator) -> tuple[str, li
             "the stop."
         ),
     ]
-    if AS_PRINTED_LOOSE not in methods:
-        notes.append("bench/kinematics.py (the as-printed baseline) was not importable: its rows are missing.")
     return markdown_table(SHAPE_HEADERS, rows), notes, facts
 
 
@@ -625,8 +617,6 @@ def verdicts(pose: dict[str, float], shape: dict[str, float]) -> list[str]:
         ),
     ]
     for loose, tight in ((AS_PRINTED_LOOSE, AS_PRINTED_TIGHT), (FD_LOOSE, FD_TIGHT)):
-        if f"{tight}|{WARM}" not in shape:
-            continue
         t, lo = shape[f"{tight}|{WARM}"], shape[f"{loose}|{WARM}"]
         out.append(line(t / a >= 10, f"solve_shape warm vs {tight}: {t / a:.1f}x faster (>= 10x required)."))
         out.append(

@@ -17,7 +17,7 @@ from robin_viewer.app.clearance import body_clearance, segment_axis_distance
 from robin_viewer.app.controller import FK_TOLERANCE, Controller, Mode, RobotState, shape_error
 from robin_viewer.geometry import wrap_angle
 from robin_viewer.section4 import CASES, q_init
-from robin_viewer.shape import ShapeSolution
+from robin_viewer.shape import SHAPE_NAMES, ShapeSolution
 
 ROBIN = Robin()
 MODES = list(Mode)
@@ -114,7 +114,7 @@ def test_an_unreachable_shape_target_holds_the_pose_and_names_the_coordinate(
     assert not state.status.ok and state.status.coordinate == coordinate
     assert coordinate in state.status.text and "holding the last valid pose" in state.status.text
     # the slider can be moved back: a reachable value moves the robot again
-    controller.request_shape(**{k: before.shape_target[("x", "y", "z", "r3", "r5", "alpha").index(k)] for k in changes})
+    controller.request_shape(**{k: before.shape_target[SHAPE_NAMES.index(k)] for k in changes})
     assert controller.state.status.ok
 
 
@@ -166,7 +166,7 @@ def test_no_nan_or_unconfirmed_joints_reach_the_state(robin_type) -> None:
     c.request_shape(r3=0.45)
     assert shown and shown[-1].q == before.q
     _checked(robin, shown[-1])
-    assert not shown[-1].status.ok and shown[-1].status.coordinate in ("x", "y", "z", "r3", "r5", "alpha")
+    assert not shown[-1].status.ok and shown[-1].status.coordinate in SHAPE_NAMES
 
 
 def test_bad_input_is_an_error_and_changes_nothing(controller: Controller) -> None:
