@@ -191,8 +191,9 @@ class Robin:
         out[:, :, 3, 3] = 1.0
         if not last_only:
             out[:, 0, :3, :3] = np.eye(3)
+        _, _, cos_alpha, sin_alpha = self._dh_columns
         for i, row in enumerate(self.dh):
-            ca, sa = round(math.cos(row.alpha), 15), round(math.sin(row.alpha), 15)
+            ca, sa = float(cos_alpha[i]), float(sin_alpha[i])
             if row.d:
                 o = o + row.d * z
             x, y_rz = c[:, i] * x + s[:, i] * y, c[:, i] * y - s[:, i] * x

@@ -20,10 +20,11 @@ import math
 import shutil
 import tempfile
 import threading
+from collections.abc import Sequence
 from pathlib import Path
 
-from robin_viewer.meshes import MATERIALS, robot_parts, stl_bytes
-from robin_viewer.model import N_JOINTS, Robin
+from robin_viewer.meshes import MATERIALS, Part, robot_parts, stl_bytes
+from robin_viewer.model import N_JOINTS, Robin, dh_columns
 
 ROBOT_NAME = "robin"
 LINKS = ("base",) + tuple(f"link{k}" for k in range(1, N_JOINTS + 1))
@@ -40,8 +41,11 @@ def _vec(values: tuple[float, ...]) -> str:
     return " ".join(_num(v) for v in values)
 
 
-def urdf_text(robin: Robin, mesh_dir: str = "../meshes") -> str:
-    """The URDF of `robin`; mesh file names are `<mesh_dir>/<part>.stl` (relative to the URDF)."""
+def urdf_text(robin: Robin, mesh_dir: str = "../meshes", parts: Sequence[Part] | None = None) -> str:
+    """The URDF of `robin`; mesh file names are `<mesh_dir>/<part>.stl` (relative to the URDF).
+
+    `parts`: `robot_parts(robin)`, where the caller has made them already.
+    """
     limits = robin.limits or ((-math.pi, math.pi),) * N_JOINTS
     mesh_dir = html.escape(mesh_dir, quote=True)
     lines = [
@@ -55,7 +59,7 @@ def urdf_text(robin: Robin, mesh_dir: str = "../meshes") -> str:
     for name, rgba in MATERIALS.items():
         lines += [f'  <material name="{name}">', f'    <color rgba="{_vec(rgba)}"/>', "  </material>"]
 
-    parts = robot_parts(robin)
+    parts = robot_parts(robin) if parts is None else parts
     for link in LINKS + ("tcp",):
         visuals = [part for part in parts if part.link == link]
         if not visuals:
@@ -72,11 +76,11 @@ def urdf_text(robin: Robin, mesh_dir: str = "../meshes") -> str:
             ]
         lines.append("  </link>")
 
+    _, _, cos_alpha, sin_alpha = dh_columns(robin.dh)  # cos(+-pi/2) is the exact 0 there
     for k, (row, (lower, upper)) in enumerate(zip(robin.dh, limits), start=1):
         if row.a != 0.0:
             raise ValueError(f"D-H row {k} has a = {row.a}: link frames equal F_k only when every a_k = 0 (Table 1)")
-        # cos(+-pi/2) rounded to the exact 0, as in model.dh_columns
-        sa, ca = round(math.sin(row.alpha), 15), round(math.cos(row.alpha), 15)
+        sa, ca = float(sin_alpha[k - 1]), float(cos_alpha[k - 1])
         lines += [
             f'  <joint name="{JOINTS[k - 1]}" type="revolute">',
             f'    <parent link="{LINKS[k - 1]}"/>',
@@ -97,15 +101,16 @@ def urdf_text(robin: Robin, mesh_dir: str = "../meshes") -> str:
     return "\n".join(lines) + "\n"
 
 
-def _mesh_files(robin: Robin) -> dict[str, bytes]:
-    return {part.file_name: stl_bytes(part.mesh) for part in robot_parts(robin)}
+def _mesh_files(parts: Sequence[Part]) -> dict[str, bytes]:
+    return {part.file_name: stl_bytes(part.mesh) for part in parts}
 
 
 def write_robot_files(robin: Robin, out_dir: Path) -> Path:
     """Write `out_dir/urdf/robin.urdf` and `out_dir/meshes/*.stl`; returns the URDF's path."""
     out_dir = Path(out_dir)
-    text = urdf_text(robin)  # before touching the disk: a bad model writes nothing
-    meshes = _mesh_files(robin)
+    parts = robot_parts(robin)
+    text = urdf_text(robin, parts=parts)  # before touching the disk: a bad model writes nothing
+    meshes = _mesh_files(parts)
     urdf_dir, mesh_dir = out_dir / "urdf", out_dir / "meshes"
     urdf_dir.mkdir(parents=True, exist_ok=True)
     mesh_dir.mkdir(parents=True, exist_ok=True)
@@ -125,11 +130,12 @@ def committed_urdf_path() -> Path | None:
 def files_match(robin: Robin, urdf_path: Path) -> bool:
     """Whether `urdf_path` and its `../meshes/` hold exactly what the generator writes for `robin`."""
     urdf_path = Path(urdf_path)
+    parts = robot_parts(robin)
     try:
-        if urdf_path.read_text(encoding="utf-8") != urdf_text(robin):
+        if urdf_path.read_text(encoding="utf-8") != urdf_text(robin, parts=parts):
             return False
         mesh_dir = urdf_path.parent.parent / "meshes"
-        return all((mesh_dir / name).read_bytes() == data for name, data in _mesh_files(robin).items())
+        return all((mesh_dir / name).read_bytes() == data for name, data in _mesh_files(parts).items())
     except OSError:
         return False
 
