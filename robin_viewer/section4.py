@@ -18,7 +18,11 @@ Q_INIT_PRINTED = (0.6732, -0.2162, 0.4760, 1.4627, 2.8493, 1.7390, 1.9692)
 END_EFFECTOR = (0.36, 0.0, 0.5612)  # O7 held in every figure, m
 PIPE_RADIUS = math.hypot(*END_EFFECTOR[:2])  # 0.36 m: the probe touches a pipe of this radius
 WELD_Z = END_EFFECTOR[2]  # the weld ring the probe sits on
-START_SHAPE = (0.4051, 0.4224, math.pi / 2)  # r3, r5, alpha: the first value of each figure
+# the values each figure runs through, held by the other two figures at their first value
+FIGURE_R3 = (0.4051, 0.4337, 0.4920)  # fig. 5, m
+FIGURE_R5 = (0.4224, 0.4758, 0.5678)  # fig. 6, m
+FIGURE_ALPHA = (math.pi / 2, math.pi / 4, 3 * math.pi / 4)  # fig. 7, rad
+START_SHAPE = (FIGURE_R3[0], FIGURE_R5[0], FIGURE_ALPHA[0])  # r3, r5, alpha
 
 
 def q_init() -> FloatArray:
@@ -41,11 +45,10 @@ class Section4Case:
 
 
 def _cases() -> tuple[Section4Case, ...]:
-    r3s, r5s, alphas = (0.4051, 0.4337, 0.4920), (0.4224, 0.4758, 0.5678), (math.pi / 2, math.pi / 4, 3 * math.pi / 4)
     r3, r5, alpha = START_SHAPE
-    cases = [Section4Case(5, "r3", (*END_EFFECTOR, v, r5, alpha)) for v in r3s]
-    cases += [Section4Case(6, "r5", (*END_EFFECTOR, r3, v, alpha)) for v in r5s]
-    cases += [Section4Case(7, "alpha", (*END_EFFECTOR, r3, r5, v)) for v in alphas]
+    cases = [Section4Case(5, "r3", (*END_EFFECTOR, v, r5, alpha)) for v in FIGURE_R3]
+    cases += [Section4Case(6, "r5", (*END_EFFECTOR, r3, v, alpha)) for v in FIGURE_R5]
+    cases += [Section4Case(7, "alpha", (*END_EFFECTOR, r3, r5, v)) for v in FIGURE_ALPHA]
     return tuple(cases)
 
 
