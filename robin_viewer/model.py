@@ -238,7 +238,10 @@ class Robin:
             return None
         for i, (v, (lo, hi)) in enumerate(zip(joint_vector(q), self.limits)):
             if not lo <= v <= hi:
-                return f"q{i + 1} = {math.degrees(v):.2f} deg is outside its limits [{math.degrees(lo):.2f}, {math.degrees(hi):.2f}] deg"
+                return (
+                    f"q{i + 1} = {math.degrees(v):.2f} deg is outside its limits "
+                    f"[{math.degrees(lo):.2f}, {math.degrees(hi):.2f}] deg"
+                )
         return None
 
     # -- the report's algorithms (implemented in pose.py and shape.py) ----------------

@@ -453,7 +453,10 @@ class Controller:
         residual = float(err[worst])
         if not converged or not residual <= FK_TOLERANCE:
             name = SHAPE_NAMES[worst]
-            text = f"{name} not reached: no convergence from the current joints (residual {residual:.1e} in {name}); holding the last valid pose"
+            text = (
+                f"{name} not reached: no convergence from the current joints (residual {residual:.1e} in {name}); "
+                "holding the last valid pose"
+            )
             return replace(asked, status=Status(False, text, name, iterations, residual))
         text = f"ok: {iterations} iterations, residual {residual:.1e}"
         return replace(

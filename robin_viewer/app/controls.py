@@ -398,7 +398,8 @@ class Controls:
             self.coordinates,
             f"**Shape** x {sc[0]:.4f} · y {sc[1]:.4f} · z {sc[2]:.4f} · r3 {sc[3]:.4f} · r5 {sc[4]:.4f} m"
             f" · alpha {math.degrees(sc[5]):.2f}°  \n"
-            f"**Pose** O7 ({p[0]:.4f}, {p[1]:.4f}, {p[2]:.4f}) m · Euler XYZ ({e[0]:.2f}, {e[1]:.2f}, {e[2]:.2f})°{branch}",
+            f"**Pose** O7 ({p[0]:.4f}, {p[1]:.4f}, {p[2]:.4f}) m"
+            f" · Euler XYZ ({e[0]:.2f}, {e[1]:.2f}, {e[2]:.2f})°{branch}",
         )
         parts = " · ".join(f"{link} {_mm(v)}" for link, v in clearance.per_link.items())
         head = f"⚠️ **{', '.join(clearance.inside)} inside the pipe**" if clearance.inside else "**Clearance**"

@@ -397,7 +397,8 @@ class WaypointPanel:
         wps, fixed = consistent(self.robin, loaded.waypoints)
         replace = self.load_as.value == LOAD_REPLACE
         error = self.add(wps, replace=replace)
-        text = f"imported {len(wps)} waypoints from {Path(name).name} ({'replacing' if replace else 'appended to'} the list)"
+        how = "replacing" if replace else "appended to"
+        text = f"imported {len(wps)} waypoints from {Path(name).name} ({how} the list)"
         if loaded.warnings:  # a target mismatch (then fixed) or other link lengths
             head = (
                 f"{text}; {len(fixed)} did not reproduce their stored targets (targets recomputed from the joints)"
