@@ -64,13 +64,15 @@ def matrix_to_euler_xyz(rotation: ArrayLike) -> FloatArray:
     return np.array([np.arctan2(-r[1, 2], r[2, 2]), beta, np.arctan2(-r[0, 1], r[0, 0])])
 
 
-def rotation_error(r_a: ArrayLike, r_b: ArrayLike) -> float:
-    """Angle (rad) of the rotation that takes r_b to r_a."""
-    r = np.asarray(r_a, dtype=float) @ np.asarray(r_b, dtype=float).T
+def rotation_error(r_a: ArrayLike, r_b: ArrayLike) -> FloatArray | float:
+    """Angle (rad) of the rotation that takes r_b to r_a; (..., 3, 3) stacks give (...) angles."""
+    r = np.asarray(r_a, dtype=float) @ np.swapaxes(np.asarray(r_b, dtype=float), -1, -2)
     # atan2 of |sin| and cos stays accurate near 0 where arccos does not.
-    sin = 0.5 * np.linalg.norm([r[2, 1] - r[1, 2], r[0, 2] - r[2, 0], r[1, 0] - r[0, 1]])
-    cos = 0.5 * (np.trace(r) - 1.0)
-    return float(np.arctan2(sin, cos))
+    axis = np.stack([r[..., 2, 1] - r[..., 1, 2], r[..., 0, 2] - r[..., 2, 0], r[..., 1, 0] - r[..., 0, 1]], axis=-1)
+    sin = 0.5 * np.linalg.norm(axis, axis=-1)
+    cos = 0.5 * (np.trace(r, axis1=-2, axis2=-1) - 1.0)
+    angle = np.arctan2(sin, cos)
+    return float(angle) if angle.ndim == 0 else angle
 
 
 def finite_tuple(values: object, n: int, what: str) -> tuple[float, ...]:

@@ -30,7 +30,7 @@ import numpy as np
 from robin_viewer import section4
 from robin_viewer.geometry import FloatArray, wrap_angle
 from robin_viewer.model import Robin, Unreachable
-from robin_viewer.shape import shape_coordinates_batch
+from robin_viewer.shape import shape_coordinates_batch, shape_difference
 from robin_viewer.waypoints import Waypoint, save_waypoints, waypoint_format, waypoints_from_q
 
 VERIFY_TOLERANCE = 1e-9  # m / rad: every solved point's x..alpha against its target
@@ -285,8 +285,7 @@ def solve_scan(
     solved = ~np.isnan(q[:, 0])
     error = np.full(n, np.nan)
     if solved.any():
-        diff = shape_coordinates_batch(robin, q[solved]) - targets[solved]
-        diff[:, 5] = wrap_angle(diff[:, 5])
+        diff = shape_difference(shape_coordinates_batch(robin, q[solved]), targets[solved])
         error[solved] = np.max(np.abs(diff), axis=1)
     reached = solved & (error <= VERIFY_TOLERANCE)
     for i in np.flatnonzero(solved & ~reached):

@@ -73,6 +73,13 @@ def shape_coordinates_batch(robin: Robin, q: ArrayLike) -> FloatArray:
     return out
 
 
+def shape_difference(achieved: ArrayLike, target: ArrayLike) -> FloatArray:
+    """achieved - target for (..., 6) shape coordinates, the alpha difference wrapped (ERRATA 8)."""
+    diff = np.asarray(achieved, dtype=float) - np.asarray(target, dtype=float)
+    diff[..., 5] = wrap_angle(diff[..., 5])
+    return diff
+
+
 _M_FIXED = np.hstack([np.eye(5, 3), np.zeros((5, 3))])
 _M_VARIABLE = np.ravel_multi_index(
     ([0, 0, 1, 1, 2, 2, 3, 3, 3, 3, 4, 4, 4, 4, 4], [4, 5, 3, 5, 3, 4, 0, 1, 3, 4, 0, 1, 3, 4, 5]), (5, 6)

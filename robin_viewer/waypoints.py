@@ -36,10 +36,17 @@ from typing import Any, Literal
 import numpy as np
 from numpy.typing import ArrayLike
 
-from robin_viewer.geometry import FloatArray, euler_xyz_to_matrix, finite_tuple, matrix_to_euler_xyz, wrap_angle
+from robin_viewer.geometry import (
+    FloatArray,
+    euler_xyz_to_matrix,
+    finite_tuple,
+    matrix_to_euler_xyz,
+    rotation_error,
+    wrap_angle,
+)
 from robin_viewer.model import Robin, joint_batch, joint_vector
 from robin_viewer.pose import PoseTarget, branch_of
-from robin_viewer.shape import shape_coordinates_batch
+from robin_viewer.shape import shape_coordinates_batch, shape_difference
 
 Format = Literal["csv", "json"]
 
@@ -137,13 +144,12 @@ def target_mismatches(robin: Robin, waypoints: Sequence[Waypoint]) -> list[tuple
     q = np.array([w.q for w in waypoints])
     stored = np.array([w.shape_target for w in waypoints])
     computed = shape_coordinates_batch(robin, q)
-    diff = computed - stored
-    diff[:, 5] = wrap_angle(diff[:, 5])
+    diff = shape_difference(computed, stored)
     t = robin.forward_batch(q)
     pos = np.array([w.pose_target.position for w in waypoints])
     rot = euler_xyz_to_matrix(np.array([w.pose_target.euler_xyz for w in waypoints]))
     pos_err = np.max(np.abs(t[:, :3, 3] - pos), axis=1)
-    rot_err = _rotation_errors(t[:, :3, :3], rot)
+    rot_err = rotation_error(t[:, :3, :3], rot)
     q1_err = np.abs(wrap_angle(q[:, 0] - np.array([w.pose_target.q1 for w in waypoints])))
     out = []
     for i, w in enumerate(waypoints):
@@ -168,16 +174,6 @@ def target_mismatches(robin: Robin, waypoints: Sequence[Waypoint]) -> list[tuple
         if why:
             out.append((i, "; ".join(why)))
     return out
-
-
-def _rotation_errors(r_a: FloatArray, r_b: FloatArray) -> FloatArray:
-    """Angle of R_a R_b^T for (N, 3, 3) stacks, as `geometry.rotation_error`."""
-    r = np.einsum("nij,nkj->nik", r_a, r_b)
-    sin = 0.5 * np.linalg.norm(
-        np.stack([r[:, 2, 1] - r[:, 1, 2], r[:, 0, 2] - r[:, 2, 0], r[:, 1, 0] - r[:, 0, 1]], axis=1), axis=1
-    )
-    cos = 0.5 * (np.trace(r, axis1=1, axis2=2) - 1.0)
-    return np.arctan2(sin, cos)
 
 
 # -- motion between waypoints -------------------------------------------------------------

@@ -157,6 +157,24 @@ def test_wrap_angle_range():
     assert wrap_angle(-math.pi) == math.pi
 
 
+def test_rotation_error_of_stacks_is_the_angle_of_each_pair():
+    a = euler_xyz_to_matrix(rng.uniform(-math.pi, math.pi, (50, 3)))
+    turn = rng.uniform(0.0, math.pi, 50)  # each b is a turned by a known angle about an axis
+    axis = rng.normal(size=(50, 3))
+    axis /= np.linalg.norm(axis, axis=1, keepdims=True)
+    b = np.array([_axis_angle(k, t) @ r for k, t, r in zip(axis, turn, a)])
+    stacked = rotation_error(b, a)
+    assert stacked.shape == (50,)
+    np.testing.assert_allclose(stacked, turn, atol=1e-12)
+    assert [rotation_error(x, y) for x, y in zip(b, a)] == pytest.approx(list(stacked), abs=1e-15)
+
+
+def _axis_angle(k: np.ndarray, t: float) -> np.ndarray:
+    """Rodrigues: the rotation by t about the unit axis k."""
+    kx = np.array([[0.0, -k[2], k[1]], [k[2], 0.0, -k[0]], [-k[1], k[0], 0.0]])
+    return np.eye(3) + math.sin(t) * kx + (1.0 - math.cos(t)) * kx @ kx
+
+
 def test_euler_round_trip_including_the_singularity():
     for e in rng.uniform(-math.pi, math.pi, (200, 3)):
         e[1] /= 2

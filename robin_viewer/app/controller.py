@@ -28,7 +28,7 @@ from numpy.typing import ArrayLike
 from robin_viewer.geometry import euler_xyz_to_matrix, matrix_to_euler_xyz, rotation_error, wrap_angle
 from robin_viewer.model import Robin, Unreachable, joint_angles
 from robin_viewer.pose import BRANCHES, Branch, PoseTarget, branch_label
-from robin_viewer.shape import SHAPE_NAMES
+from robin_viewer.shape import SHAPE_NAMES, shape_difference
 
 FK_TOLERANCE = 1e-9  # m and rad: a joint vector is shown only if the direct model reproduces its target
 CONTINUATION_STEPS = 8  # sub-targets tried when Newton-Raphson does not converge in one go
@@ -108,9 +108,7 @@ def _finite(value: object, name: str) -> float:
 
 def shape_error(robin: Robin, q: ArrayLike, target: ArrayLike, achieved: np.ndarray | None = None) -> np.ndarray:
     """|Algorithm 2 of q - target| per coordinate, alpha wrapped."""
-    diff = (robin.shape_coordinates(q) if achieved is None else achieved) - np.asarray(target, dtype=float)
-    diff[5] = wrap_angle(diff[5])
-    return np.abs(diff)
+    return np.abs(shape_difference(robin.shape_coordinates(q) if achieved is None else achieved, target))
 
 
 def pose_error(robin: Robin, q: ArrayLike, target: PoseTarget) -> tuple[float, float]:
