@@ -203,8 +203,9 @@ def travel_time(q_a: ArrayLike, q_b: ArrayLike, speed: float) -> float:
 # -- writing ------------------------------------------------------------------------------
 @dataclass(frozen=True)
 class WaypointFile:
-    """What a file held: the waypoints, its metadata (None where the format has none) and the
-    warnings found on checking the joints against the stored targets (for the GUI to show)."""
+    """What a file held: the waypoints, its metadata (None where the format has none), the
+    warnings found on checking the joints against the stored targets (for the GUI to show), and
+    the indices of the waypoints whose joints do not reproduce their targets."""
 
     waypoints: tuple[Waypoint, ...]
     format: Format
@@ -212,6 +213,7 @@ class WaypointFile:
     pipe_radius: float | None = None
     weld_z: float | None = None
     warnings: tuple[str, ...] = ()
+    mismatched: tuple[int, ...] = ()
 
 
 def waypoint_format(path: str | os.PathLike[str]) -> Format:
@@ -404,7 +406,13 @@ def parse_waypoints(
     if len(bad) > MAX_REPORTED:
         warnings.append(f"{source}: and more: {len(bad)} waypoints in all do not reproduce their targets")
     return WaypointFile(
-        tuple(waypoints), fmt, meta.get("lengths"), meta.get("pipe_radius"), meta.get("weld_z"), tuple(warnings)
+        tuple(waypoints),
+        fmt,
+        meta.get("lengths"),
+        meta.get("pipe_radius"),
+        meta.get("weld_z"),
+        tuple(warnings),
+        tuple(i for i, _ in bad),
     )
 
 

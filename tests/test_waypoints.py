@@ -450,7 +450,8 @@ def test_csv_target_mismatch_is_a_warning_naming_line_and_coordinate(tmp_path):
     lines[2] = ",".join(fields)
     bad = write_text(tmp_path / "mismatch.csv", "\n".join(lines))
     loaded = load_waypoints(bad)
-    assert len(loaded.waypoints) == 3
+    assert len(loaded.waypoints) == 3 and loaded.mismatched == (1,)  # line 3 is the second waypoint
+    assert load_waypoints(tmp_path / "good.csv").mismatched == ()
     assert (
         len(loaded.warnings) == 1
         and "line 3" in loaded.warnings[0]

@@ -72,12 +72,15 @@ class _Closed(Exception):
     """The panel is closing: ends a scan from its progress callback."""
 
 
-def consistent(robin: Robin, waypoints: Sequence[Waypoint]) -> tuple[list[Waypoint], list[int]]:
+def consistent(
+    robin: Robin, waypoints: Sequence[Waypoint], mismatched: Sequence[int] | None = None
+) -> tuple[list[Waypoint], list[int]]:
     """The waypoints with the targets of those whose joints do not reproduce them recomputed from
     the joints (what the robot is sent), and the indices of those. The autosave refuses a list
-    with such waypoints, so an imported one must be made consistent (and the user told)."""
+    with such waypoints, so an imported one must be made consistent (and the user told).
+    `mismatched`: those indices, where a file's check (`WaypointFile.mismatched`) found them already."""
     out = list(waypoints)
-    bad = [i for i, _ in target_mismatches(robin, out)]
+    bad = [i for i, _ in target_mismatches(robin, out)] if mismatched is None else list(mismatched)
     if bad:
         fixed = waypoints_from_q([out[i].name for i in bad], [out[i].q for i in bad], robin)
         for i, w in zip(bad, fixed):
@@ -314,7 +317,7 @@ class WaypointPanel:
             self.session = None
             wps = []
         else:
-            wps, fixed = consistent(self.robin, loaded.waypoints)
+            wps, fixed = consistent(self.robin, loaded.waypoints, loaded.mismatched)
             if loaded.warnings:  # a target mismatch (then fixed) or other link lengths
                 head = (
                     f"{len(fixed)} saved waypoint(s) did not reproduce their targets; the targets were "
@@ -394,7 +397,7 @@ class WaypointPanel:
         except ValueError as exc:  # WaypointFileError names the line
             self._say(client, f"import refused, the list is unchanged: {exc}", ok=False, title="Import refused")
             return False
-        wps, fixed = consistent(self.robin, loaded.waypoints)
+        wps, fixed = consistent(self.robin, loaded.waypoints, loaded.mismatched)
         replace = self.load_as.value == LOAD_REPLACE
         error = self.add(wps, replace=replace)
         how = "replacing" if replace else "appended to"
