@@ -61,7 +61,11 @@ class LiveApp:
         self._lock = threading.Lock()
         self.server.on_client_connect(self._connect)
         self.server.on_client_disconnect(self._disconnect)
-        self.app = RobinApp(options or AppOptions(port=0), self.server)
+        try:
+            self.app = RobinApp(options or AppOptions(port=0), self.server)
+        except BaseException:  # a half-built app must not keep its port
+            self.server.stop()
+            raise
 
     def _connect(self, client: viser.ClientHandle) -> None:
         with self._lock:

@@ -19,7 +19,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-import viser
+from browser import LiveApp
 
 from robin_viewer.app import AppOptions, RobinApp
 from robin_viewer.app.controls import PRESET_NONE, PRESET_START, branch_option
@@ -32,11 +32,9 @@ REPO = Path(__file__).resolve().parent.parent
 
 @pytest.fixture
 def app():
-    server = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
-    a = RobinApp(AppOptions(port=0), server)
-    yield a
-    a.close()
-    server.stop()
+    live = LiveApp()
+    yield live.app
+    live.stop()
 
 
 def _shape(app: RobinApp, name: str):
@@ -200,14 +198,13 @@ def test_frames_toggle(app: RobinApp) -> None:
 
 
 def test_other_lengths_regenerate_the_urdf_and_load_every_mesh() -> None:
-    server = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
+    live = LiveApp(AppOptions(port=0, lengths=(0.45, 0.3, 0.25, 0.3), pipe_radius=0.4))
     try:
-        a = RobinApp(AppOptions(port=0, lengths=(0.45, 0.3, 0.25, 0.3), pipe_radius=0.4), server)
+        a = live.app
         assert a.urdf_path != committed_urdf_path() and a.scene.robot.missing_meshes == []
         assert a.controls.shape_inputs[3].handle.max == pytest.approx(math.hypot(0.45, 0.3), abs=1e-3)
-        a.close()
     finally:
-        server.stop()
+        live.stop()
 
 
 def test_bad_options_are_refused() -> None:

@@ -12,9 +12,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-import viser
 import yourdfpy
-from browser import wait_until
+from browser import LiveApp, wait_until
 
 from robin_viewer import Robin
 from robin_viewer.app import AppOptions, Mode, RobinApp
@@ -54,12 +53,7 @@ class FakeClient:
 
 
 def make_app(session: Path | None) -> RobinApp:
-    server = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
-    try:
-        return RobinApp(AppOptions(port=0, session=session), server)
-    except BaseException:
-        server.stop()
-        raise
+    return LiveApp(AppOptions(port=0, session=session)).app
 
 
 def stop_app(app: RobinApp) -> None:
