@@ -7,6 +7,7 @@ import math
 import numpy as np
 import pytest
 from browser import (
+    PAGE_LAG,
     browser,  # noqa: F401 (fixture)
     canvas_pixels,
     choose,
@@ -39,8 +40,8 @@ def _to_mode(page, live_app, mode: Mode) -> None:  # noqa: F811
 
 
 def _wait_version(live_app, version: int) -> None:  # noqa: F811
-    assert wait_until(lambda: live_app.app.controller.state.version > version), "the server did not move"
-    assert live_app.app.controller.wait_idle()
+    assert live_app.app.wait_for_version(version + 1, PAGE_LAG), "the server did not move"
+    assert live_app.app.settle()
 
 
 def test_r3_from_the_browser_runs_solve_shape_from_the_previous_joints(page, live_app):  # noqa: F811
